@@ -118,7 +118,7 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
     results: list[CheckResult] = []
     fatal: StudentError | None = None
     limits = Limits(seconds=exercise.time_limit_of(question), memory_mb=exercise.memory_mb)
-    with StudentProcess(limits) as student:
+    with StudentProcess(limits, preload=list(exercise.preload)) as student:
         try:
             student.load(LoadRequest(cells=answers, trusted_cells=setup, preload=list(exercise.preload),
                                      withhold=list(exercise.withhold), protected=_protected(course)))

@@ -61,26 +61,37 @@ def _worker_env(scratch: str) -> dict[str, str]:
     return env
 
 
+def _start(limits: Limits, scratch: str, preload: list[str], answer_fd: int):
+    """The student process: forked from a warm zygote where the OS forks safely (Linux), else a new
+    interpreter. Either way it runs :func:`worker.main` with the same limits and sandbox."""
+    cpu_seconds = int(limits.seconds) + 5
+    if sys.platform == "linux" and os.environ.get("RLCOURSE_FORKSERVER", "1") != "0":
+        from rlcourse.grading.forkserver import zygote_for
+
+        return zygote_for(preload, _worker_env).spawn(scratch, limits.memory_mb, cpu_seconds, answer_fd)
+    cmd = [sys.executable, "-m", "rlcourse.grading.worker", str(answer_fd), str(limits.memory_mb), str(cpu_seconds)]
+    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            pass_fds=(answer_fd,), cwd=scratch, env=_worker_env(scratch), start_new_session=True)
+
+
 class StudentProcess:
     """One sandboxed process running one submission's code for one question."""
 
-    def __init__(self, limits: Limits) -> None:
+    def __init__(self, limits: Limits, preload: list[str] | None = None) -> None:
         self.limits = limits
-        self.deadline = time.monotonic() + limits.seconds
         self.scratch = tempfile.mkdtemp(prefix="rlcourse-grade-")
         self.cell_errors: dict[str, str] = {}
         self.last_mutated: list[int] = []
         self.stdout = ""
         self._buffer = b""
         read_fd, write_fd = os.pipe()
-        cmd = [sys.executable, "-m", "rlcourse.grading.worker", str(write_fd), str(limits.memory_mb),
-               str(int(limits.seconds) + 5)]
-        self.proc = subprocess.Popen(
-            cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            pass_fds=(write_fd,), cwd=self.scratch, env=_worker_env(self.scratch), start_new_session=True)
-        os.close(write_fd)
+        try:
+            self.proc = _start(limits, self.scratch, list(preload or []), write_fd)
+        finally:
+            os.close(write_fd)
         self._read_fd = read_fd
         self._timed_out = False
+        self.deadline = time.monotonic() + limits.seconds
 
     # -- protocol
 

@@ -315,13 +315,13 @@ class _Undefined(Exception):
     pass
 
 
-def main() -> None:
-    out_fd, memory_mb, cpu_seconds = (int(x) for x in sys.argv[1:4])
+def main(out_fd: int, memory_mb: int, cpu_seconds: int) -> None:
+    """Limit this process, then answer requests on stdin until it closes."""
     _limit_resources(memory_mb, cpu_seconds)
     worker = Worker(out_fd)
-    sys.stdout = sys.stderr = worker.stdout  # fds 1 and 2 are /dev/null or a capped file (see sandbox)
+    sys.stdout = sys.stderr = worker.stdout  # fds 1 and 2 are /dev/null (see sandbox)
     worker.serve()
 
 
 if __name__ == "__main__":
-    main()
+    main(*(int(x) for x in sys.argv[1:4]))

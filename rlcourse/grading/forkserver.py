@@ -1,0 +1,219 @@
+"""Start student processes by forking a warm "zygote" that has already imported the exercise's modules.
+
+Starting Python and importing numpy, gymnasium or torch costs 0.3–5 s, paid by every question of every
+submission. A zygote per preload list imports them once; each student process is then a ``fork`` of it
+(milliseconds) that sets up its own sandbox exactly as a fresh process would (:func:`worker.main`): the
+zygote itself never runs student code, so every child starts from the same clean state.
+
+Protocol: the checker sends, over a Unix socket, a JSON request with the child's scratch directory and
+limits, and three pipe ends (SCM_RIGHTS): the child's requests (its stdin), its answers, and a status
+pipe on which the zygote writes the child's wait status when it reaps it. The zygote answers the pid.
+"""
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import select
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+from typing import Callable
+
+_MAX_REQUEST = 1 << 16
+
+
+class Child:
+    """A forked student process, seen from the checker: the parts of ``subprocess.Popen`` the sandbox uses."""
+
+    def __init__(self, pid: int, stdin_fd: int, status_fd: int) -> None:
+        self.pid = pid
+        self.stdin = os.fdopen(stdin_fd, "wb")
+        self._status_fd = status_fd
+        self.returncode: int | None = None
+
+    def _collect(self, timeout: float | None) -> int | None:
+        if self.returncode is None and self._status_fd >= 0:
+            ready, _, _ = select.select([self._status_fd], [], [], timeout)
+            if ready:
+                data = os.read(self._status_fd, 64)
+                os.close(self._status_fd)
+                self._status_fd = -1
+                # no status: the zygote itself is gone, and with it the knowledge of how the child ended
+                self.returncode = os.waitstatus_to_exitcode(int(data)) if data else -signal.SIGKILL
+        return self.returncode
+
+    def poll(self) -> int | None:
+        return self._collect(0)
+
+    def wait(self, timeout: float | None = None) -> int:
+        code = self._collect(timeout)
+        if code is None:
+            raise subprocess.TimeoutExpired(f"student process {self.pid}", timeout)
+        return code
+
+    def __del__(self) -> None:
+        if self._status_fd >= 0:
+            os.close(self._status_fd)
+
+
+class Zygote:
+    """One warm process per preload list; :meth:`spawn` forks a student process from it."""
+
+    def __init__(self, preload: tuple[str, ...], make_env: Callable[[str], dict[str, str]]) -> None:
+        self.preload = preload
+        self.home = tempfile.mkdtemp(prefix="rlcourse-zygote-")
+        self._lock = threading.Lock()
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        self._sock = ours
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "rlcourse.grading.forkserver", str(theirs.fileno()), json.dumps(list(preload))],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            pass_fds=(theirs.fileno(),), env=make_env(self.home), cwd=self.home, start_new_session=True)
+        theirs.close()
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def spawn(self, scratch: str, memory_mb: int, cpu_seconds: int, answer_fd: int) -> Child:
+        """Fork a student process answering on ``answer_fd`` (the write end; the caller closes its copy)."""
+        stdin_r, stdin_w = os.pipe()
+        status_r, status_w = os.pipe()
+        request = json.dumps({"scratch": scratch, "memory_mb": memory_mb, "cpu_seconds": cpu_seconds}).encode()
+        try:
+            with self._lock:
+                socket.send_fds(self._sock, [request], [stdin_r, answer_fd, status_w])
+                reply = self._sock.recv(64)
+        finally:
+            os.close(stdin_r)
+            os.close(status_w)
+        if not reply:
+            os.close(stdin_w)
+            os.close(status_r)
+            raise OSError("the grading fork server stopped")
+        return Child(int(reply), stdin_w, status_r)
+
+    def close(self) -> None:
+        self._sock.close()
+        try:
+            self.proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        shutil.rmtree(self.home, ignore_errors=True)
+
+
+_zygotes: dict[tuple[str, ...], Zygote] = {}
+_registry_lock = threading.Lock()
+
+
+def zygote_for(preload: list[str], make_env: Callable[[str], dict[str, str]]) -> Zygote:
+    """The running zygote for ``preload`` (started, or restarted if it died); ``make_env(home)`` gives
+    its environment, which every child inherits."""
+    key = tuple(preload)
+    with _registry_lock:
+        zygote = _zygotes.get(key)
+        if zygote is None or not zygote.alive():
+            zygote = _zygotes[key] = Zygote(key, make_env)
+        return zygote
+
+
+@atexit.register
+def _close_all() -> None:
+    for zygote in _zygotes.values():
+        zygote.close()
+    _zygotes.clear()
+
+
+# ---------------------------------------------------------------- the zygote's side
+
+def _child(scratch: str, memory_mb: int, cpu_seconds: int, stdin_fd: int, answer_fd: int) -> None:
+    """In the forked child: become what ``python -m rlcourse.grading.worker`` would be, then serve."""
+    import tempfile
+
+    from rlcourse.grading import worker
+
+    os.setsid()
+    os.dup2(stdin_fd, 0)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(devnull, 2)
+    for fd in (stdin_fd, devnull):
+        os.close(fd)
+    os.chdir(scratch)
+    os.environ["TMPDIR"] = scratch
+    tempfile.tempdir = None
+    worker.main(answer_fd, memory_mb, cpu_seconds)
+
+
+def _reap(status_fds: dict[int, int]) -> None:
+    while status_fds:
+        try:
+            pid, status = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return
+        if pid == 0:
+            return
+        fd = status_fds.pop(pid, None)
+        if fd is not None:
+            try:
+                os.write(fd, str(status).encode())
+            except OSError:
+                pass
+            os.close(fd)
+
+
+def serve(sock: socket.socket, preload: list[str]) -> None:
+    for module in preload:
+        __import__(module)
+    import rlcourse.grading.worker  # noqa: F401  (imported once here, not in every child)
+
+    wake_r, wake_w = os.pipe()
+    os.set_blocking(wake_w, False)
+    signal.set_wakeup_fd(wake_w)
+    signal.signal(signal.SIGCHLD, lambda *_: None)
+    status_fds: dict[int, int] = {}
+    while True:
+        ready, _, _ = select.select([sock, wake_r], [], [])
+        if wake_r in ready:
+            os.read(wake_r, 4096)
+            _reap(status_fds)
+        if sock not in ready:
+            continue
+        try:
+            message, fds, _, _ = socket.recv_fds(sock, _MAX_REQUEST, 3)
+        except OSError:
+            message, fds = b"", []
+        if not message:
+            return  # the checker is gone; the children it started are its to kill
+        request = json.loads(message)
+        stdin_fd, answer_fd, status_fd = fds
+        pid = os.fork()
+        if pid == 0:
+            try:
+                signal.set_wakeup_fd(-1)
+                signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+                for fd in (wake_r, wake_w, status_fd, *status_fds.values()):
+                    os.close(fd)
+                sock.close()
+                _child(request["scratch"], request["memory_mb"], request["cpu_seconds"], stdin_fd, answer_fd)
+            finally:
+                os._exit(0)
+        os.close(stdin_fd)
+        os.close(answer_fd)
+        status_fds[pid] = status_fd
+        sock.sendall(str(pid).encode())
+        _reap(status_fds)
+
+
+def main() -> None:
+    sock = socket.socket(fileno=int(sys.argv[1]))
+    serve(sock, json.loads(sys.argv[2]))
+
+
+if __name__ == "__main__":
+    main()

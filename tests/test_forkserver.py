@@ -1,0 +1,63 @@
+"""Student processes forked from a warm zygote: isolated from each other and from the zygote, and the
+same verdicts as a fresh interpreter."""
+import os
+import signal
+import sys
+
+import pytest
+
+from rlcourse.grading import forkserver
+from rlcourse.grading.sandbox import Limits, LoadRequest, StudentError, StudentProcess
+
+pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="the fork server is used on Linux only")
+
+PRELOAD = ["numpy"]
+
+
+def student(source: str, seconds: float = 10) -> StudentProcess:
+    proc = StudentProcess(Limits(seconds=seconds, memory_mb=1024), preload=PRELOAD)
+    proc.load(LoadRequest(cells=[{"name": "answer", "source": source}], preload=PRELOAD))
+    return proc
+
+
+OPEN_FDS = "import os\n\ndef fds():\n    return sorted(int(f) for f in os.listdir('/proc/self/fd'))"
+
+
+def test_children_are_forked_from_one_zygote_and_see_only_their_own_pipes():
+    with student(OPEN_FDS) as a, student(OPEN_FDS) as b:
+        zygote = forkserver.zygote_for(PRELOAD, lambda home: {})
+        assert a.proc.pid != b.proc.pid
+        assert os.getpgid(a.proc.pid) == a.proc.pid  # its own session: killed as a group
+        # stdin, stdout, stderr, the answer pipe and the descriptor listdir itself opened: nothing of the
+        # zygote's socket or of another student's pipes
+        assert len(a.fds()) == 5 and len(b.fds()) == 5
+        assert zygote.alive()
+
+
+def test_state_does_not_leak_between_children():
+    with student("import numpy as np\nnp.LEAK = 1\n\ndef leak():\n    return hasattr(np, 'LEAK')") as a:
+        assert a.leak() is True
+    with student("import numpy as np\n\ndef leak():\n    return hasattr(np, 'LEAK')") as b:
+        assert b.leak() is False
+
+
+def test_exit_status_and_signals_reach_the_checker():
+    with student("import os\n\ndef stop():\n    os._exit(3)") as p:
+        with pytest.raises(StudentError, match="exit status 3"):
+            p.stop()
+    with student("def spin():\n    while True:\n        pass", seconds=1) as p:
+        with pytest.raises(StudentError) as err:
+            p.spin()
+        assert err.value.verdict == "timeout"
+        assert p.proc.returncode == -signal.SIGKILL
+
+
+def test_a_dead_zygote_is_replaced():
+    with student("def one():\n    return 1") as p:
+        assert p.one() == 1
+    zygote = forkserver.zygote_for(PRELOAD, lambda home: {})
+    os.killpg(zygote.proc.pid, signal.SIGKILL)
+    zygote.proc.wait()
+    with student("def two():\n    return 2") as p:
+        assert p.two() == 2
+    assert forkserver.zygote_for(PRELOAD, lambda home: {}) is not zygote

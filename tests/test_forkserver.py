@@ -61,3 +61,22 @@ def test_a_dead_zygote_is_replaced():
     with student("def two():\n    return 2") as p:
         assert p.two() == 2
     assert forkserver.zygote_for(PRELOAD, lambda home: {}) is not zygote
+
+
+def test_the_zygote_imports_what_the_set_up_cells_import():
+    from rlcourse.grading.notebook import imported_modules
+
+    cells = [{"source": "import numpy as np\nimport matplotlib.pyplot as plt\nfrom rlcourse import check\n"
+                        "from . import nothing\n%matplotlib inline"},
+             {"source": "from rlcourse.mountain_car import learning_check\nimport numpy"}]
+    assert imported_modules(cells) == ["numpy", "matplotlib.pyplot", "rlcourse", "rlcourse.mountain_car"]
+
+
+def test_a_module_that_fails_to_import_is_reported_by_the_child_not_the_zygote():
+    preload = ["numpy", "no_such_module_for_rlcourse"]
+    with StudentProcess(Limits(seconds=10, memory_mb=1024), preload=preload) as p:
+        with pytest.raises(StudentError, match="No module named 'no_such_module_for_rlcourse'"):
+            p.load(LoadRequest(cells=[], trusted_cells=[{"name": "setup",
+                                                         "source": "import no_such_module_for_rlcourse"}]))
+    with student("def one():\n    return 1") as p:
+        assert p.one() == 1

@@ -16,7 +16,7 @@ import rlcourse
 from rlcourse.course import Course, Exercise, Question
 from rlcourse.course import load as load_course
 from rlcourse.grading import checks as checks_mod
-from rlcourse.grading.notebook import answer_cells, check_belongs, read_notebook, setup_cells
+from rlcourse.grading.notebook import answer_cells, check_belongs, imported_modules, read_notebook, setup_cells
 from rlcourse.grading.sandbox import VERDICTS, Limits, LoadRequest, StudentError, StudentProcess
 
 
@@ -118,7 +118,9 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
     results: list[CheckResult] = []
     fatal: StudentError | None = None
     limits = Limits(seconds=exercise.time_limit_of(question), memory_mb=exercise.memory_mb)
-    with StudentProcess(limits, preload=list(exercise.preload)) as student:
+    # the zygote imports the preloads and whatever the set-up cells import, once for every question
+    warm = list(dict.fromkeys([*exercise.preload, *imported_modules(setup)]))
+    with StudentProcess(limits, preload=warm) as student:
         try:
             student.load(LoadRequest(cells=answers, trusted_cells=setup, preload=list(exercise.preload),
                                      withhold=list(exercise.withhold), protected=_protected(course)))

@@ -169,7 +169,10 @@ def _reap(status_fds: dict[int, int]) -> None:
 
 def serve(sock: socket.socket, preload: list[str]) -> None:
     for module in preload:
-        __import__(module)
+        try:
+            __import__(module)
+        except Exception:  # the child meets the same error in the set-up cells and reports it there
+            pass
     import rlcourse.grading.worker  # noqa: F401  (imported once here, not in every child)
 
     wake_r, wake_w = os.pipe()

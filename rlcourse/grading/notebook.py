@@ -8,6 +8,7 @@ Only set-up and answer cells run when grading: experiments and plots elsewhere i
 """
 from __future__ import annotations
 
+import ast
 import json
 from pathlib import Path
 
@@ -84,6 +85,23 @@ def answer_cells(nb: dict, exercise: str) -> list[dict]:
 def setup_cells(nb: dict, exercise: str) -> list[dict]:
     return [{"name": grade_id(c), "source": _source(c)} for c in nb["cells"]
             if c.get("cell_type") == "code" and grade_id(c).startswith(f"{exercise}-setup")]
+
+
+def imported_modules(cells: list[dict]) -> list[str]:
+    """The absolute imports of (trusted) cells, in order: the student processes' zygote imports them once."""
+    from rlcourse.grading.worker import strip_magics  # the worker imports numpy: only when needed
+
+    found: list[str] = []
+    for cell in cells:
+        try:
+            tree = ast.parse(strip_magics(cell["source"]))
+        except SyntaxError:
+            continue
+        for node in ast.walk(tree):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else []
+            found += [n for n in names if n not in found]
+    return found
 
 
 def graded_cells(nb: dict, exercise: str) -> dict[str, float]:

@@ -68,7 +68,10 @@ def _start(limits: Limits, scratch: str, preload: list[str], answer_fd: int):
     if sys.platform == "linux" and os.environ.get("RLCOURSE_FORKSERVER", "1") != "0":
         from rlcourse.grading.forkserver import zygote_for
 
-        return zygote_for(preload, _worker_env).spawn(scratch, limits.memory_mb, cpu_seconds, answer_fd)
+        try:
+            return zygote_for(preload, _worker_env).spawn(scratch, limits.memory_mb, cpu_seconds, answer_fd)
+        except OSError:
+            pass  # no fork server (it could not start or died mid-request): a fresh interpreter instead
     cmd = [sys.executable, "-m", "rlcourse.grading.worker", str(answer_fd), str(limits.memory_mb), str(cpu_seconds)]
     return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             pass_fds=(answer_fd,), cwd=scratch, env=_worker_env(scratch), start_new_session=True)

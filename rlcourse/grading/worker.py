@@ -191,7 +191,7 @@ def _poison(module: str, name: str) -> None:
 
 # ---------------------------------------------------------------- student code
 
-def _strip_magics(source: str) -> str:
+def strip_magics(source: str) -> str:
     """IPython magics and shell escapes are not Python: comment them out."""
     if source.lstrip().startswith("%%"):
         return ""
@@ -214,7 +214,7 @@ def exception_line(exc: BaseException) -> str:
 
 def _run_cell(name: str, source: str, namespace: dict) -> None:
     filename = f"{CELL_PREFIX}{name}>"
-    source = _strip_magics(source)
+    source = strip_magics(source)
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
     exec(compile(source, filename, "exec"), namespace)
 

@@ -77,6 +77,59 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train_td_gammon(args: argparse.Namespace) -> int:
+    """Self-play TD(λ) exactly as the shipped net was trained: VNet(H, seed=S), train_self_play(seed=S)."""
+    import json
+
+    from rlcourse.backgammon.train import train_self_play
+    from rlcourse.backgammon.vnet import VNet
+
+    problems = [msg for bad, msg in [
+        (args.games < 1, f"--games must be at least 1 (got {args.games})"),
+        (not args.alpha > 0, f"--alpha must be > 0 (got {args.alpha})"),
+        (not 0 <= args.lam <= 1, f"--lam must be in [0, 1] (got {args.lam})"),
+        (args.hidden < 1, f"--hidden must be at least 1 (got {args.hidden})"),
+        (args.checkpoint_every < 0, f"--checkpoint-every must be >= 0 (got {args.checkpoint_every})"),
+        (args.out.suffix != ".npz", f"--out must end in .npz (got {args.out})"),
+        (not args.out.parent.is_dir(), f"--out: folder {args.out.parent} does not exist")] if bad]
+    if problems:
+        for msg in problems:
+            print(f"error: {msg}", file=sys.stderr)
+        return 2
+    net = VNet(args.hidden, seed=args.seed)
+    ckpt = args.out.with_name(args.out.stem + "_checkpoints") if args.checkpoint_every else None
+    log = train_self_play(net, args.games, seed=args.seed, alpha=args.alpha, lam=args.lam, progress=True,
+                          checkpoint_every=args.checkpoint_every, checkpoint_dir=ckpt)
+    net.save(args.out, games=log.games, seed=args.seed, alpha=args.alpha, lam=args.lam)
+    print(json.dumps({"out": str(args.out), "games": log.games, "seed": args.seed, "alpha": args.alpha,
+                      "lam": args.lam, "hidden": args.hidden, "seconds": round(log.seconds, 1),
+                      "games_per_second": round(log.games_per_second, 1), "wins_player0": log.wins0,
+                      "checkpoints": log.checkpoints}))
+    return 0
+
+
+def cmd_play_backgammon(args: argparse.Namespace) -> int:
+    """A game in the terminal against a saved V-network (the shipped one by default)."""
+    import numpy as np
+
+    from rlcourse.backgammon.play import DEFAULT_NET, play_terminal
+    from rlcourse.backgammon.vnet import VNet
+
+    path = Path(args.net) if args.net else DEFAULT_NET
+    if not path.is_file():
+        print(f"error: no network at {path} (train one with `rlcourse train td-gammon`)", file=sys.stderr)
+        return 2
+    try:
+        net = VNet.load(path)
+    except (OSError, KeyError, ValueError) as exc:
+        print(f"error: {path} is not a saved V-network ({exc})", file=sys.stderr)
+        return 2
+    seed = args.seed if args.seed is not None else int(np.random.SeedSequence().entropy % 2**32)
+    print(f"net {path}, seed {seed} (replay this game with --seed {seed})")
+    play_terminal(net, seed=seed)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rlcourse", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -118,6 +171,25 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("--json", action="store_true", help="end with one JSON object of figures")
     n.add_argument("--quick", action="store_true", help="small configuration (smoke test)")
     n.set_defaults(fn=cmd_bench)
+
+    t = sub.add_parser("train", help="train a model (td-gammon)").add_subparsers(dest="model", required=True)
+    tg = t.add_parser("td-gammon", help="self-play TD(λ) for the 198-H-1 backgammon V-network")
+    tg.add_argument("--games", type=int, required=True, help="self-play games")
+    tg.add_argument("--seed", type=int, required=True, help="seeds the initial weights and the dice")
+    tg.add_argument("--alpha", type=float, default=0.1, help="step size α (default 0.1)")
+    tg.add_argument("--lam", type=float, default=0.7, help="trace decay λ (default 0.7)")
+    tg.add_argument("--hidden", type=int, default=40, help="hidden units (default 40)")
+    tg.add_argument("--out", type=Path, default=Path("td_gammon.npz"), help="saved net (default td_gammon.npz)")
+    tg.add_argument("--checkpoint-every", type=int, default=0,
+                    help="save OUT_checkpoints/td_gammon_<games>.npz every K games (default 0: none)")
+    tg.set_defaults(fn=cmd_train_td_gammon)
+
+    pl = sub.add_parser("play", help="play a game in the terminal (backgammon)").add_subparsers(dest="game",
+                                                                                               required=True)
+    pb = pl.add_parser("backgammon", help="you (X) against the shipped TD-Gammon net, its win estimate shown")
+    pb.add_argument("--net", help="a saved net (default data/td_gammon_40.npz)")
+    pb.add_argument("--seed", type=int, help="dice seed (default: a fresh one, printed)")
+    pb.set_defaults(fn=cmd_play_backgammon)
     return p
 
 

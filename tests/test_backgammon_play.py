@@ -158,3 +158,37 @@ def test_cli_play_quits_on_q_and_refuses_a_missing_net(tmp_path):
     assert "+---" in done.stdout                           # the board was drawn
     out = rlcourse_cli("play", "backgammon", "--net", str(tmp_path / "missing.npz"))
     assert out.returncode == 2 and "no network at" in out.stderr
+
+
+# ---------------------------------------------------------------- commented game and the lecture's figures
+def test_commented_game_scores_every_move_with_the_net():
+    from rlcourse.backgammon.agents import RandomAgent
+    from rlcourse.backgammon.play import commented_game, format_commented_game
+
+    net = VNet(seed=0)
+    game = commented_game(net, RandomAgent(), seed=2, net_player=1)
+    assert [r["ply"] for r in game] == list(range(1, len(game) + 1))
+    assert {r["who"] for r in game} == {"net", "opponent"}
+    for r in game:
+        assert 0 <= r["value"] <= 1 and r["move"] in notations(r["board"], r["dice"], r["player"])
+        if r["who"] == "net":                          # the net plays its own first choice
+            assert r["best"][0] == (r["move"], r["value"])
+    assert game[-1]["winner"] in (0, 1) and game[-1]["points"] in (1, 2, 3)
+    text = format_commented_game(game, every=5)
+    assert text.splitlines()[-1].endswith(f"after {len(game)} plies")
+
+
+def test_lecture_figures_are_figures():
+    from matplotlib.figure import Figure
+
+    from rlcourse.plots import backgammon as P
+
+    b = make_board({6: 7, 13: 2}, {19: 2}, bar0=1, bar1=3)
+    figs = [P.plot_board(b), P.plot_encoding(b, 0), P.plot_trace_weights(),
+            P.plot_learning_curve([0, 10, 20], [0.4, 0.9, 0.99], [0.1, 0.3, 0.5], [[0.3, 0.5]] * 3, [[0, 0.2]] * 3),
+            P.plot_afterstate_values(["a", "b", "c"], [0.2, 0.7, 0.5], 1, player=0)]
+    assert all(isinstance(f, Figure) for f in figs)
+    bars = figs[4].axes[0].patches
+    assert [round(p.get_width(), 2) for p in bars] == [0.7, 0.5, 0.2]     # best first for X
+    enc_axes = figs[1].axes
+    assert enc_axes[1].images[0].get_array().shape == (4, 24)              # 4 units × 24 points per colour

@@ -196,12 +196,12 @@ def play_terminal(net: VNet, seed: int = 0, human: int = 0, input_fn: Callable[[
     player, dice = opening_roll(rng)
     you = SYMBOL[human]
     print_fn(f"You play {you} ({'24 → 1' if human == 0 else '1 → 24'}); the net plays {SYMBOL[1 - human]}.")
-    print_fn(f"Opening roll: {SYMBOL[player]} moves first with {dice[0]}-{dice[1]}.")
+    print_fn(f"Opening roll: {SYMBOL[player]} moves first with {max(dice)}-{min(dice)}.")
     while True:
         print_fn("\n" + draw_board(board))
         moves = legal_moves(board, dice, player)
         who = "you" if player == human else "net"
-        print_fn(f"{SYMBOL[player]} ({who}) rolls {dice[0]}-{dice[1]}")
+        print_fn(f"{SYMBOL[player]} ({who}) rolls {max(dice)}-{min(dice)}")
         if player == human:
             if len(moves) == 1:
                 k = 0
@@ -226,3 +226,56 @@ def play_terminal(net: VNet, seed: int = 0, human: int = 0, input_fn: Callable[[
             print_fn(f"{'You win' if winner == human else 'The net wins'} {kind} ({points} point{'s' * (points > 1)}).")
             return points if winner == human else -points
         player, dice = 1 - player, roll(rng)
+
+
+def commented_game(net: VNet, opponent, seed: int, net_player: int = 0, top: int = 3) -> list[dict]:
+    """One game of the net's greedy play against ``opponent`` (an agent), every move scored by the net.
+
+    Each record: ply, player, dice, the move played, the net's V(s') of it (P(player 0 wins)), the
+    number of legal moves, the ``top`` best moves by the net's values for the mover (with their V),
+    and — at the last ply — the winner and points."""
+    from .agents import make_agent
+
+    rng = np.random.default_rng(seed)
+    agents = {net_player: NetAgent(net), 1 - net_player: make_agent(opponent, seed)}
+    if hasattr(agents[1 - net_player], "reset"):
+        agents[1 - net_player].reset(seed)
+    scorer = agents[net_player]
+    board = initial_board()
+    player, dice = opening_roll(rng)
+    records = []
+    for ply in range(10000):
+        moves = legal_moves(board, dice, player)
+        A = np.stack([a for a, _ in moves])
+        values = scorer.values(A, player)
+        k = agents[player](board, dice, player, A)
+        order = np.argsort(-values if player == 0 else values)[:top]
+        rec = {"ply": ply + 1, "player": player, "who": "net" if player == net_player else "opponent",
+               "dice": (max(dice), min(dice)), "move": moves[k][1], "value": float(values[k]), "n_moves": len(moves),
+               "best": [(moves[i][1], float(values[i])) for i in order], "board": board}
+        board = A[k]
+        winner, points = game_points(board)
+        records.append(rec)
+        if winner is not None:
+            rec.update(winner=winner, points=points, board_after=board)
+            return records
+        player, dice = 1 - player, roll(rng)
+    raise RuntimeError("game did not end")
+
+
+def format_commented_game(records: list[dict], every: int = 1) -> str:
+    """The commented game as text: one line per ``every``-th ply, the net's preferred alternative
+    beside the move played when they differ (an opponent's move the net would not have made)."""
+    lines = []
+    for r in records[::every] + ([records[-1]] if (len(records) - 1) % every else []):
+        sym = SYMBOL[r["player"]]
+        line = (f"{r['ply']:3d} {sym} {r['who']:8s} {r['dice'][0]}-{r['dice'][1]}  {r['move']:<22s}"
+                f" V={r['value']:.3f}  ({r['n_moves']} moves)")
+        best_text, best_v = r["best"][0]
+        if best_text != r["move"]:
+            line += f"  net prefers {best_text} (V={best_v:.3f})"
+        lines.append(line)
+    last = records[-1]
+    kind = {1: "a single game", 2: "a gammon", 3: "a backgammon"}[last["points"]]
+    lines.append(f"{SYMBOL[last['winner']]} wins {kind} after {last['ply']} plies")
+    return "\n".join(lines)

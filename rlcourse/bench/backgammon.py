@@ -7,6 +7,8 @@
   of a move's afterstates with numpy (BLAS), torch and the compiled kernel; self-play TD(λ) games/s
   and where a ply's time goes.
 * Learning: a short self-play run against the random player; pubeval and gnubg as yardsticks.
+* Strength of the shipped net ``data/td_gammon_40.npz``: 5 000 games against random and against pubeval
+  (goals ≥ 99 % and ≥ 60 %), 2 000 against gnubg 0-ply beginner and expert, with 95 % intervals.
 """
 from __future__ import annotations
 
@@ -178,5 +180,35 @@ def _ply_split(net) -> list[Figure]:
     return out
 
 
+def _strength_figures(quick: bool) -> list[Figure]:
+    """The shipped net (data/td_gammon_40.npz) against random, pubeval and gnubg 0-ply, 95 % Wilson intervals."""
+    from rlcourse.backgammon.agents import GnubgAgent, NetAgent, PubevalAgent, RandomAgent
+    from rlcourse.backgammon.evaluate import evaluate
+    from rlcourse.backgammon.play import DEFAULT_NET
+    from rlcourse.backgammon.vnet import VNet
+
+    if not DEFAULT_NET.is_file():
+        return [Figure("shipped net data/td_gammon_40.npz", 0, "", "exists", "issue 4", False)]
+    net = VNet.load(DEFAULT_NET)
+    with np.load(DEFAULT_NET) as f:
+        trained = f"{int(f['games'])} self-play games, seed {int(f['seed'])}, α {float(f['alpha']):g}, λ {float(f['lam']):g}"
+    n, n_gnubg = (40, 20) if quick else (5000, 2000)
+    matches = [("random", RandomAgent(), n, 101, "≥ 99", 0.99, trained),
+               ("pubeval", PubevalAgent(), n, 102, "≥ 60", 0.60, PUBLISHED),
+               ("gnubg 0-ply beginner (noise 0.06)", GnubgAgent("beginner"), n_gnubg, 103, "", None, ""),
+               ("gnubg 0-ply expert (noise 0)", GnubgAgent("expert"), n_gnubg, 104, "", None, "")]
+    figures = []
+    for name, opponent, games, seed, goal, threshold, ref in matches:
+        t = time.perf_counter()
+        r = evaluate(NetAgent(net), opponent, games, seed=seed, progress=not quick)
+        detail = (f"95 % CI [{100 * r.ci95[0]:.1f}, {100 * r.ci95[1]:.1f}], {r.points_per_game:+.3f} points/game, "
+                  f"{time.perf_counter() - t:.0f} s")
+        figures.append(Figure(f"shipped net vs {name} ({games} games)", 100 * r.win_rate, "%", goal,
+                              f"{detail}; {ref}" if ref else detail,
+                              None if (quick or threshold is None) else r.win_rate >= threshold))
+    return figures
+
+
 def run(quick: bool = False) -> list[Figure]:
-    return _speed_figures(quick) + _net_figures(quick) + _training_figures(quick) + _rules_figures(quick)
+    return (_speed_figures(quick) + _net_figures(quick) + _training_figures(quick) + _strength_figures(quick)
+            + _rules_figures(quick))

@@ -1,5 +1,7 @@
 """Grading a class: 200 generated ex1 submissions (correct, stub, every catalogued mistake, hostile) with
-`rlcourse grade --jobs 2`; prints throughput per core and checks that no result is lost."""
+``rlcourse grade --jobs 2``; prints the throughput per core and checks that no result is lost and that each
+kind got the points it deserves (solution: full marks, stub: 0, a mistake: at least its declared loss,
+hostile: no point on the question it attacks)."""
 from __future__ import annotations
 
 import json
@@ -11,8 +13,9 @@ from pathlib import Path
 from rlcourse.bench import Figure
 from rlcourse.course import load as load_course
 from rlcourse.grading.batch import grade_folder
-from rlcourse.validate import mistake_notebook
+from rlcourse.validate import declared_losses, mistake_notebook
 
+EXERCISE = "ex1"
 HOSTILE_Q2 = {
     "endless": "def q_values(weights, phi):\n    while True:\n        pass",
     "memory": "def q_values(weights, phi):\n    return np.ones((30, 1024, 1024, 1024), dtype=np.uint8)",
@@ -21,38 +24,73 @@ HOSTILE_Q2 = {
 }
 
 
-def class_of_submissions(n: int) -> list[dict]:
-    """``n`` notebooks cycling through the solution, the stub, each catalogued mistake and hostile answers."""
-    course = load_course()
-    ex = course.exercise("ex1")
+# How often each kind occurs in a class of 200 (solutions, stubs, each catalogued mistake, each hostile q2):
+# mostly honest work, a few hostile notebooks. Each endless loop or flood costs q2's 20 s and q5's 90 s limit.
+MIX = {"solution": 80, "stub": 16, "mistake": 8, "hostile": 4}
+
+
+def class_of_submissions(n: int) -> list[tuple[str, dict, dict[str, float]]]:
+    """``n`` (kind, notebook, points each question must lose) in the proportions of :data:`MIX`, the
+    kinds interleaved so that any prefix is a mix too."""
+    ex = load_course().exercise(EXERCISE)
     solution = json.loads(ex.source.read_text())
-    kinds = [solution, json.loads(ex.release.read_text())]
+    stub_loss = {q.id: q.points for q in ex.autograded}
+    kinds = [("solution", solution, {}), ("stub", json.loads(ex.release.read_text()), stub_loss)]
     for path in sorted((ex.checks_dir / "mistakes").glob("*.ipynb")):
-        kinds.append(mistake_notebook(solution, json.loads(path.read_text()), path))
-    for src in HOSTILE_Q2.values():
+        mistake = json.loads(path.read_text())
+        kinds.append((f"mistake {path.stem}", mistake_notebook(solution, mistake, path),
+                      declared_losses(mistake, path)[1]))
+    for name, src in HOSTILE_Q2.items():
         nb = json.loads(json.dumps(solution))
         for cell in nb["cells"]:
-            if cell.get("metadata", {}).get("nbgrader", {}).get("grade_id") == "ex1-q2-answer":
+            if cell.get("metadata", {}).get("nbgrader", {}).get("grade_id") == f"{EXERCISE}-q2-answer":
                 cell["source"] = src
-        kinds.append(nb)
-    return [kinds[i % len(kinds)] for i in range(n)]
+        # q5 (learning) calls q_values too; the flood answers q2 correctly, only too slowly for q5's many calls
+        lost = ["q5"] if name == "flood" else ["q2", "q5"]
+        kinds.append((f"hostile {name}", nb, {q: ex.question(q).points for q in lost}))
+    pool = [k for k in kinds for _ in range(MIX[k[0].split()[0]])]
+    order = sorted(range(len(pool)), key=lambda i: (i * 7919) % len(pool))  # a fixed interleaving
+    return [pool[order[i % len(pool)]] for i in range(n)]
 
 
 def run(quick: bool = False) -> list[Figure]:
-    n, jobs = (2, 2) if quick else (200, 2)
+    n, jobs = (3, 2) if quick else (200, 2)
+    ex = load_course().exercise(EXERCISE)
+    full = {q.id: q.points for q in ex.autograded}
+    submissions = class_of_submissions(n)
     with tempfile.TemporaryDirectory() as tmp:
-        subs = Path(tmp) / "submitted"
-        for i, nb in enumerate(class_of_submissions(n)):
+        subs, out = Path(tmp) / "submitted", Path(tmp) / "out"
+        for i, (_, nb, _) in enumerate(submissions):
             (subs / f"student{i:03d}").mkdir(parents=True)
-            (subs / f"student{i:03d}" / "ex1.ipynb").write_text(json.dumps(nb))
+            (subs / f"student{i:03d}" / f"{EXERCISE}.ipynb").write_text(json.dumps(nb))
         start = time.perf_counter()
-        grade_folder("ex1", subs, Path(tmp) / "out", jobs=jobs, progress=False)
+        grade_folder(EXERCISE, subs, out, jobs=jobs, progress=not quick)
         seconds = time.perf_counter() - start
-        results = len(list((Path(tmp) / "out").glob("student*.json")))
+        records = {p.stem: json.loads(p.read_text()) for p in out.glob("student*.json")}
+    unfair = []
+    for i, (kind, _, loses) in enumerate(submissions):
+        record = records.get(f"student{i:03d}")
+        if record is None:
+            continue
+        got = {q["id"]: q["points"] for q in record["questions"]}
+        if any(full[q] - got.get(q, 0.0) < loses.get(q, 0.0) - 1e-9 for q in full) or \
+                any(got.get(q, 0.0) < full[q] - 1e-9 for q in full if q not in loses):
+            unfair.append(kind)
     cores = min(jobs, os.cpu_count() or 1)
+    kinds = len({k for k, _, _ in submissions})
+    hostile = sum(k.startswith("hostile") for k, _, _ in submissions)
     return [
-        Figure(f"ex1 submissions graded (of {n}, no result lost)", results, "", f"= {n}", "", results == n),
-        Figure("wall time for the class", seconds, "s", "", f"--jobs {jobs}"),
-        Figure("throughput per core", n / seconds / cores, "submissions/s/core", "", "each question in its own "
-               "sandboxed process"),
+        Figure(f"{EXERCISE} submissions graded (of {n}: {kinds} kinds, {hostile} hostile; no result lost)", len(records), "",
+               f"= {n}", "", len(records) == n),
+        Figure("submissions whose points are not what their kind deserves", len(unfair), "", "= 0",
+               ", ".join(sorted(set(unfair))[:4]), not unfair),
+        Figure("wall time for the class", seconds, "s", "", f"--jobs {jobs}, {load_note()}"),
+        Figure("throughput per core", n / seconds / cores, "submissions/s/core", "",
+               "each question in its own sandboxed process (forked from a warm zygote)"),
+        Figure("time per submission per core", seconds * cores / n, "s", "",
+               f"incl. the time-outs (up to 110 s each) of {sum(k in ('hostile endless', 'hostile flood') for k, _, _ in submissions)} endless loops / floods"),
     ]
+
+
+def load_note() -> str:
+    return "load average %.1f" % os.getloadavg()[0]

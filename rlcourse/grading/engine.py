@@ -1,6 +1,7 @@
 """The one grading engine behind ``rlcourse check``, ``rlcourse grade``, ``check("q2")`` and nbgrader.
 
-For each autograded question: start a fresh sandboxed process (:mod:`sandbox`), run the exercise's set-up
+For each autograded question: start a fresh sandboxed process (:mod:`sandbox`; on Linux forked from a warm
+zygote that has imported the exercise's modules, :mod:`forkserver`), run the exercise's set-up
 cells and the student's answer cells in it, then run the question's checks, which call into that process
 and compare in this one. A question's crash, timeout or memory blow-up costs that question only.
 """

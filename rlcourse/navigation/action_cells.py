@@ -13,6 +13,8 @@ Q(s, a) (Watkins' Q(λ): traces are cut after an exploratory action).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 N_ACTIONS = 120
@@ -60,15 +62,19 @@ class ActionCells:
 
     ``method``: "sarsa" or "q" (Watkins' Q(λ)); ``width``: ring generalisation (0 switches it off);
     ``policy``: "epsilon" (ε-greedy, ``epsilon``) or "softmax" (inverse temperature ``beta``).
+    ``update``: a function with the signature of :func:`ring_update` that spreads each step over the
+    ring (a student's function, ex6); it is applied to the trace, e ← ring_update(γλ e, φ, a, 1, 1, width),
+    which is γλ e + G(·, a) φ for the library's.
     """
 
     def __init__(self, n_actions: int = N_ACTIONS, alpha: float = 0.1, gamma: float = 0.95, lam: float = 0.9,
                  width: float = 5.0, method: str = "sarsa", policy: str = "epsilon", epsilon: float = 0.1,
-                 beta: float = 50.0):
+                 beta: float = 50.0, update: Callable | None = None):
         if method not in ("sarsa", "q") or policy not in ("epsilon", "softmax"):
             raise ValueError("method is 'sarsa' or 'q'; policy is 'epsilon' or 'softmax'")
         self.n_actions, self.alpha, self.gamma, self.lam, self.width = n_actions, alpha, gamma, lam, width
         self.method, self.policy, self.epsilon, self.beta = method, policy, epsilon, beta
+        self.update = update
         self.weights = np.zeros((n_actions, 0))
         self.traces = np.zeros((n_actions, 0))
 
@@ -110,7 +116,10 @@ class ActionCells:
                 greedy_next = bool(q_next[next_action] == q_next.max())
         delta = target - self.weights[action] @ phi
         self.traces *= self.gamma * self.lam
-        self.traces += ring_factor(action, self.n_actions, self.width)[:, None] * phi[None, :]
+        if self.update is not None:
+            self.traces = np.asarray(self.update(self.traces, phi, action, 1.0, 1.0, self.width), dtype=float)
+        else:
+            self.traces += ring_factor(action, self.n_actions, self.width)[:, None] * phi[None, :]
         self.weights += self.alpha * delta * self.traces
         if phi_next is None or (self.method == "q" and not greedy_next):
             self.reset_traces()

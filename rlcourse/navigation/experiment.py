@@ -7,9 +7,15 @@ Exploration: a persistent random walk (the direction drifts a few actions per st
 view cells are recruited whenever fewer than ``min_active`` cells respond above ``threshold``.
 Trials: from a random free start until the goal is reached (or ``max_trial_steps``); the number of
 steps is the trial's escape latency, compared with the shortest possible number of steps.
+
+``functions`` (ex6): a dict that may hold a student's "gabor_kernel", "gabor_amplitudes",
+"best_rotation", "should_recruit" and "ring_update"; each given one replaces the library's everywhere
+in the run (bank kernels, responses, view matching, recruitment, the ring update of the traces), so
+that with all five given no library version of them is called. Missing keys: the library's.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -63,24 +69,42 @@ class NavigationResult:
     exploration: np.ndarray               # positions of the exploration walk
     view_cells: ViewCells = field(repr=False)
     action_cells: ActionCells = field(repr=False)
+    functions: dict = field(default_factory=dict, repr=False)   # the replaced functions (ex6), if any
 
     @property
     def n_cells(self) -> int:
         return self.view_cells.n_cells
 
 
-def make_env(config: NavigationConfig) -> PlaceCellArenaEnv:
-    """The environment of ``config`` with its Gabor bank (Gabor observations)."""
+FUNCTION_NAMES = ("gabor_kernel", "gabor_amplitudes", "best_rotation", "should_recruit", "ring_update")
+
+
+def _functions(functions: dict[str, Callable] | None) -> dict[str, Callable]:
+    """The replaced functions, checked against :data:`FUNCTION_NAMES`."""
+    functions = dict(functions or {})
+    unknown = set(functions) - set(FUNCTION_NAMES)
+    if unknown:
+        raise ValueError(f"unknown functions {sorted(unknown)}; expected some of {FUNCTION_NAMES}")
+    return functions
+
+
+def make_env(config: NavigationConfig, functions: dict[str, Callable] | None = None) -> PlaceCellArenaEnv:
+    """The environment of ``config`` with its Gabor bank (Gabor observations), built with ``functions``."""
+    functions = _functions(functions)
     camera = Camera(fov_deg=config.fov_deg)
     bank = default_bank((camera.height, camera.width), n_locations=config.n_locations,
-                        n_wavelengths=config.n_wavelengths, n_orientations=config.n_orientations)
+                        n_wavelengths=config.n_wavelengths, n_orientations=config.n_orientations,
+                        kernel=functions.get("gabor_kernel"), amplitudes=functions.get("gabor_amplitudes"))
     return PlaceCellArenaEnv(config.layout, observation="gabor", fov_deg=config.fov_deg, bank=bank,
                              step_reward=config.step_reward)
 
 
-def make_view_cells(config: NavigationConfig, env: PlaceCellArenaEnv) -> ViewCells:
+def make_view_cells(config: NavigationConfig, env: PlaceCellArenaEnv,
+                    functions: dict[str, Callable] | None = None) -> ViewCells:
+    functions = _functions(functions)
     azimuth_step = np.deg2rad(config.fov_deg) / config.n_locations
-    return ViewCells(config.sigma, config.threshold, config.min_active, config.align, azimuth_step)
+    return ViewCells(config.sigma, config.threshold, config.min_active, config.align, azimuth_step,
+                     rotation=functions.get("best_rotation"), recruit_rule=functions.get("should_recruit"))
 
 
 def explore(env: PlaceCellArenaEnv, cells: ViewCells, n_steps: int, rng: np.random.Generator,
@@ -129,26 +153,32 @@ def run_trial(env: PlaceCellArenaEnv, cells: ViewCells, agent: ActionCells, conf
     return config.max_trial_steps, False, np.array(positions), shortest
 
 
-def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0,
-                   progress: bool = False) -> NavigationResult:
-    """Exploration, then ``n_trials`` trials; everything random comes from ``seed``."""
+def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0, progress: bool = False,
+                   functions: dict[str, Callable] | None = None) -> NavigationResult:
+    """Exploration, then ``n_trials`` trials; everything random comes from ``seed``.
+
+    ``functions``: replacements for the five ex6 functions (see the module docstring).
+    """
+    functions = _functions(functions)
     rng = np.random.default_rng(seed)
-    env = make_env(config)
-    cells = make_view_cells(config, env)
+    env = make_env(config, functions)
+    cells = make_view_cells(config, env, functions)
     agent = ActionCells(N_ACTIONS, config.alpha, config.gamma, config.lam, config.width, config.method,
-                        config.policy, config.epsilon, config.beta)
+                        config.policy, config.epsilon, config.beta, update=functions.get("ring_update"))
     exploration = explore(env, cells, config.exploration_steps, rng)
     latencies, shortest, reached, trajectories = [], [], [], []
     for _ in tqdm(range(config.n_trials), desc=f"seed {seed}", disable=not progress):
         latency, ok, positions, best = run_trial(env, cells, agent, config, rng)
         latencies.append(latency), reached.append(ok), trajectories.append(positions), shortest.append(best)
     return NavigationResult(config, seed, np.array(latencies), np.array(shortest), np.array(reached),
-                            trajectories, exploration, cells, agent)
+                            trajectories, exploration, cells, agent, functions)
 
 
-def run_seeds(config: NavigationConfig, seeds, progress: bool = False) -> list[NavigationResult]:
+def run_seeds(config: NavigationConfig, seeds, progress: bool = False,
+              functions: dict[str, Callable] | None = None) -> list[NavigationResult]:
     """The experiment for each seed (one process; a bar over seeds)."""
-    return [run_experiment(config, int(s)) for s in tqdm(list(seeds), desc="seeds", disable=not progress)]
+    return [run_experiment(config, int(s), functions=functions)
+            for s in tqdm(list(seeds), desc="seeds", disable=not progress)]
 
 
 def ablation(config: NavigationConfig, name: str) -> NavigationConfig:
@@ -165,7 +195,7 @@ def greedy_latencies(result: NavigationResult, n_starts: int = 10, seed: int = 1
                      epsilon: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Escape latencies of the learned ε-greedy policy (no learning, no recruitment) from ``n_starts``
     random starts, and their shortest paths. ε = 0 is purely greedy (it can loop at a wall forever)."""
-    env = make_env(result.config)
+    env = make_env(result.config, result.functions)
     agent = result.action_cells
     saved = agent.epsilon, agent.policy
     agent.epsilon, agent.policy = epsilon, "epsilon"
@@ -195,7 +225,7 @@ def trials_to_criterion(result: NavigationResult, factor: float = 1.5, window: i
 
 def greedy_direction_map(result: NavigationResult, spacing: float = 5.0, heading: float = 0.0):
     """argmax_a Q(s, a) seen from grid points (free, outside the goal): (points (n, 2), actions (n,))."""
-    env = make_env(result.config)
+    env = make_env(result.config, result.functions)
     width, height = env.arena.layout.size
     points, actions = [], []
     for y in np.arange(spacing, height, spacing):

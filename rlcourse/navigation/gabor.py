@@ -17,6 +17,7 @@ are one gather and one matrix product.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,10 +71,13 @@ class GaborBank:
 
     ``responses(image)`` → (n_locations, n_kernels) amplitudes; with locations ordered by azimuth
     the first axis is azimuth, as :func:`rlcourse.navigation.view_cells.best_rotation` expects.
+    ``amplitudes``: a function with the signature of :func:`gabor_amplitudes` used instead of the
+    precomputed product (a student's function, ex6); None: the fast product.
     """
     kernels: np.ndarray            # (n_kernels, size, size) complex
     locations: np.ndarray          # (n_locations, 2) (row, column)
     image_shape: tuple[int, int]
+    amplitudes: Callable | None = None
 
     def __post_init__(self):
         size = self.kernels.shape[-1]
@@ -94,6 +98,8 @@ class GaborBank:
 
     def responses(self, image: np.ndarray) -> np.ndarray:
         """Amplitudes (n_locations, n_kernels), float32 — the same numbers as :func:`gabor_amplitudes`."""
+        if self.amplitudes is not None:
+            return np.asarray(self.amplitudes(image, self.kernels, self.locations), dtype=np.float32)
         patches = np.asarray(image, dtype=np.float32).ravel()[self._flat_index]
         with _one_blas_thread():   # a small product: BLAS threads only fight (measured 9 ms vs 0.2 ms)
             pair = patches @ self._matrix
@@ -101,10 +107,15 @@ class GaborBank:
         return np.sqrt(pair[:, :n] ** 2 + pair[:, n:] ** 2)
 
 
-def make_kernels(size: int, wavelengths, n_orientations: int, sigma_per_wavelength: float = 0.56) -> np.ndarray:
-    """All (wavelength, orientation) kernels, orientations θ = π k / n_orientations; σ = c·λ, at most size/4."""
+def make_kernels(size: int, wavelengths, n_orientations: int, sigma_per_wavelength: float = 0.56,
+                 kernel: Callable | None = None) -> np.ndarray:
+    """All (wavelength, orientation) kernels, orientations θ = π k / n_orientations; σ = c·λ, at most size/4.
+
+    ``kernel``: a function with the signature of :func:`gabor_kernel` to build them with (None: that one).
+    """
+    kernel = kernel or gabor_kernel
     kernels = [
-        gabor_kernel(size, lam, np.pi * k / n_orientations, min(sigma_per_wavelength * lam, size / 4))
+        np.asarray(kernel(size, lam, np.pi * k / n_orientations, min(sigma_per_wavelength * lam, size / 4)), dtype=complex)
         for lam in wavelengths for k in range(n_orientations)
     ]
     return np.stack(kernels)
@@ -112,13 +123,16 @@ def make_kernels(size: int, wavelengths, n_orientations: int, sigma_per_waveleng
 
 def default_bank(image_shape: tuple[int, int] = (32, 360), n_locations: int = 45, n_wavelengths: int = 10,
                  n_orientations: int = 20, size: int = 17, min_wavelength: float = 3.0,
-                 max_wavelength: float = 16.0) -> GaborBank:
+                 max_wavelength: float = 16.0, kernel: Callable | None = None,
+                 amplitudes: Callable | None = None) -> GaborBank:
     """The lecture-sized bank: ``n_locations`` azimuths on the horizon row × wavelengths × orientations.
 
     Defaults: 45 × 10 × 20 = 9 000 responses (the lecture's ≈ 9 000 filters at 45 locations).
+    ``kernel`` / ``amplitudes``: functions replacing :func:`gabor_kernel` / :func:`gabor_amplitudes` (ex6).
     """
     wavelengths = np.geomspace(min_wavelength, max_wavelength, n_wavelengths)
     height, width = image_shape
     columns = np.round(np.arange(n_locations) * width / n_locations).astype(int)
     locations = np.stack([np.full(n_locations, height // 2), columns], axis=1)
-    return GaborBank(make_kernels(size, wavelengths, n_orientations), locations, image_shape)
+    return GaborBank(make_kernels(size, wavelengths, n_orientations, kernel=kernel), locations, image_shape,
+                     amplitudes)

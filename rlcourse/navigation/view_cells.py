@@ -14,6 +14,8 @@ azimuth axis: c_j(s) = Σ_a F_j(a)·F(a − s) = IDFT[DFT(F_j) · conj(DFT(F))].
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from rlcourse.navigation.gabor import _one_blas_thread
@@ -59,13 +61,17 @@ class ViewCells:
 
     ``sigma``: width of φ; ``threshold`` and ``min_active``: the recruitment rule; ``align``: compare
     views after the best rotation (False: as they are — the ablation); ``azimuth_step``: radians between
-    neighbouring azimuth samples, for the gaze estimate.
+    neighbouring azimuth samples, for the gaze estimate. ``rotation`` / ``recruit_rule``: functions with
+    the signatures of :func:`best_rotation` / :func:`should_recruit` used instead of the FFT over all
+    cells / the library rule (a student's functions, ex6: one ``rotation`` call per cell and view).
     """
 
     def __init__(self, sigma: float = 0.25, threshold: float = 0.5, min_active: int = 10, align: bool = True,
-                 azimuth_step: float = 2 * np.pi / 45, max_cells: int = 5000):
+                 azimuth_step: float = 2 * np.pi / 45, max_cells: int = 5000, rotation: Callable | None = None,
+                 recruit_rule: Callable | None = None):
         self.sigma, self.threshold, self.min_active, self.align = sigma, threshold, min_active, align
         self.azimuth_step, self.max_cells = azimuth_step, max_cells
+        self.rotation, self.recruit_rule = rotation, recruit_rule
         self.stored: list[np.ndarray] = []    # F_j (n_azimuth, m)
         self.gazes: list[float] = []          # θ_j, the gaze when F_j was stored
         self.positions: list[np.ndarray] = []  # where F_j was stored (for plots only; the robot never uses it)
@@ -99,6 +105,9 @@ class ViewCells:
         """Aligned distances d_j (n_cells,) and best shifts s_j (n_cells,) of the current view to every cell."""
         if self.n_cells == 0:
             return np.zeros(0), np.zeros(0, dtype=int)
+        if self.align and self.rotation is not None:
+            pairs = [self.rotation(features, stored) for stored in self.stored]
+            return np.array([float(d) for _, d in pairs]), np.array([int(s) for s, _ in pairs], dtype=int)
         flat = np.asarray(features, dtype=np.float32).reshape(features.shape[0], -1)
         n_az = flat.shape[0]
         if self.align:
@@ -129,7 +138,8 @@ class ViewCells:
                 learn: bool = True) -> np.ndarray:
         """Activities of the population for ``features``; recruits a new cell first if the view is not recognised."""
         phi = self.activities(features)
-        if learn and self.n_cells < self.max_cells and should_recruit(phi, self.threshold, self.min_active):
+        recruit_rule = self.recruit_rule or should_recruit
+        if learn and self.n_cells < self.max_cells and recruit_rule(phi, self.threshold, self.min_active):
             self.recruit(features, gaze, position)
             phi = np.append(phi, 1.0)
         return phi

@@ -67,7 +67,7 @@ def plot_view_cells(result: NavigationResult, cells: Sequence[int] = ()) -> Figu
     from rlcourse.navigation.experiment import make_env
     from rlcourse.navigation.view_cells import normalise
 
-    env: PlaceCellArenaEnv = make_env(result.config)
+    env: PlaceCellArenaEnv = make_env(result.config, result.functions)
     cells = list(cells) or list(np.linspace(0, result.n_cells - 1, 3).astype(int))
     width, height = env.arena.layout.size
     xs, ys = np.arange(4, width, 4.0), np.arange(4, height, 4.0)

@@ -1,0 +1,73 @@
+"""The learning check of ex6 q6: the robot navigates with a student's pieces, faster with the ring.
+
+:func:`learning_check` runs in the student's (sandboxed) process: the lecture's experiment
+(:func:`rlcourse.navigation.experiment.run_experiment`) with the given functions, for fixed seeds, with
+ring generalisation and without it (the "no_ring" ablation), and returns plain numbers — the escape
+latency of every trial. :func:`verdict` runs in the checker's process and decides:
+
+1. the latency falls: median over seeds of  mean(latency of trials 1..EARLY) / mean(latency of the last LATE)
+   ≥ FACTOR (with the ring);
+2. the ring helps: Σ latency over all trials and seeds with the ring < the same sum without it.
+
+The student's ``best_rotation`` is not used here: the experiment would call it once per view cell and
+step (≈ 500 cells × 2 000 steps), minutes per trial; views are matched by the library's FFT over all
+cells, which computes the same shifts and distances (ex6 q3 checks ``best_rotation`` on camera views).
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from rlcourse.navigation.experiment import NavigationConfig, ablation, run_experiment
+
+Q6_FUNCTIONS = ("gabor_kernel", "gabor_amplitudes", "should_recruit", "ring_update")
+LEARNING_CONFIG = NavigationConfig()
+LEARNING_SEEDS = (0, 1, 2)
+MAX_TRIAL_STEPS = LEARNING_CONFIG.max_trial_steps
+EARLY = 5            # the first trials ...
+LATE = 5             # ... against the last ones
+FACTOR = 2.0         # measured on the reference pieces: see LEARNING_REFERENCE
+LEARNING_REFERENCE = "measured below"
+
+
+def learning_check(gabor_kernel: Callable | None = None, gabor_amplitudes: Callable | None = None,
+                   should_recruit: Callable | None = None, ring_update: Callable | None = None,
+                   seeds=LEARNING_SEEDS, *, config: NavigationConfig = LEARNING_CONFIG,
+                   progress: bool = False) -> dict:
+    """Escape latencies (per condition, per seed, per trial) with the given functions (None: the library's).
+
+    Returns {"seeds", "latencies": {"ring": [[...], ...], "no_ring": ...}, "shortest": {...},
+    "n_cells": {...}, "seconds"}: plain lists and numbers, for the wire.
+    """
+    given = {"gabor_kernel": gabor_kernel, "gabor_amplitudes": gabor_amplitudes,
+             "should_recruit": should_recruit, "ring_update": ring_update}
+    functions = {name: fn for name, fn in given.items() if fn is not None}
+    out = {"seeds": [int(s) for s in seeds], "latencies": {}, "shortest": {}, "n_cells": {}}
+    start = time.perf_counter()
+    for label, cfg in (("ring", config), ("no_ring", ablation(config, "no_ring"))):
+        runs = [run_experiment(cfg, int(seed), progress=progress, functions=functions) for seed in seeds]
+        out["latencies"][label] = [[int(x) for x in r.latencies] for r in runs]
+        out["shortest"][label] = [[int(x) for x in r.shortest] for r in runs]
+        out["n_cells"][label] = [int(r.n_cells) for r in runs]
+    out["seconds"] = time.perf_counter() - start
+    return out
+
+
+def fall_ratios(latencies, early: int = EARLY, late: int = LATE) -> np.ndarray:
+    """Per seed: mean latency of the first ``early`` trials / mean of the last ``late``."""
+    latencies = np.asarray(latencies, dtype=float)
+    return latencies[:, :early].mean(axis=1) / np.maximum(latencies[:, -late:].mean(axis=1), 1.0)
+
+
+def verdict(result: dict, factor: float = FACTOR) -> tuple[bool, bool, str]:
+    """(latency falls by ``factor``, ring total < no-ring total, a one-line summary of the numbers)."""
+    ratios = fall_ratios(result["latencies"]["ring"])
+    ratio = float(np.median(ratios))
+    ring = int(np.sum(result["latencies"]["ring"]))
+    no_ring = int(np.sum(result["latencies"]["no_ring"]))
+    summary = (f"with the ring, first {EARLY} / last {LATE} trials' mean latency = {ratio:.2f} (median of seeds; per "
+               f"seed {', '.join(f'{r:.1f}' for r in ratios)}); total latency with ring {ring} vs without {no_ring} "
+               f"steps; {np.mean(result['n_cells']['ring']):.0f} view cells on average")
+    return ratio >= factor, ring < no_ring, summary

@@ -1,0 +1,63 @@
+"""ex6: the q6 learning harness and its verdict, and the check modules' diagnoses of common mistakes."""
+import importlib.util
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from rlcourse.grading.checks import collecting
+from rlcourse.navigation import check as nc
+from rlcourse.navigation.action_cells import ring_update
+from rlcourse.navigation.gabor import gabor_amplitudes, gabor_kernel
+from rlcourse.navigation.view_cells import should_recruit
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _public():
+    spec = importlib.util.spec_from_file_location("ex6_public_for_tests", ROOT / "autograder/ex6/public.py")
+    module = importlib.util.module_from_spec(spec)
+    with collecting("tests.ex6.public", hidden=False):
+        spec.loader.exec_module(module)
+    return module
+
+
+def test_learning_check_returns_plain_latencies_for_both_conditions():
+    tiny = replace(nc.LEARNING_CONFIG, n_trials=2, exploration_steps=20, max_trial_steps=15, n_wavelengths=2,
+                   n_orientations=2)
+    got = nc.learning_check(gabor_kernel, gabor_amplitudes, should_recruit, ring_update, seeds=(0, 1), config=tiny)
+    assert set(got["latencies"]) == {"ring", "no_ring"}
+    for label in ("ring", "no_ring"):
+        lat = np.array(got["latencies"][label])
+        assert lat.shape == (2, 2) and lat.dtype.kind == "i" and (1 <= lat).all() and (lat <= 15).all()
+        assert all(isinstance(n, int) and n > 0 for n in got["n_cells"][label])
+    # the given functions are the library's: the same numbers as the library's own run
+    again = nc.learning_check(seeds=(0, 1), config=tiny)
+    assert again["latencies"] == got["latencies"]
+
+
+def test_verdict_thresholds():
+    falling = [[100] * 5 + [50] * 10 + [10] * 5, [200] * 5 + [20] * 15, [400] * 20]
+    flat = [[30] * 20] * 3
+    ok_fall, ok_ring, summary = nc.verdict({"latencies": {"ring": falling, "no_ring": flat},
+                                            "n_cells": {"ring": [500, 500, 500]}}, factor=2.0)
+    assert ok_fall            # ratios 10, 10, 1: median 10
+    assert not ok_ring        # totals: the ring's 400-step seed outweighs
+    assert "median of seeds" in summary
+    assert np.allclose(nc.fall_ratios(falling), [10.0, 10.0, 1.0])
+
+
+def test_kernel_diagnosis_names_the_mistake():
+    public = _public()
+    args = (15, 6.0, np.pi / 6, 3.0)
+    assert "degrees" in public._kernel_diagnosis(gabor_kernel(15, 6.0, np.deg2rad(np.pi / 6), 3.0), *args)
+    assert "swapped" in public._kernel_diagnosis(gabor_kernel(15, 3.0, np.pi / 6, 6.0), *args)
+    assert "complex" in public._kernel_diagnosis(gabor_kernel(*args).real, *args)
+
+
+def test_ring_hint_names_the_missing_wraparound():
+    public = _public()
+    w, phi = public.update_case(0)
+    n = np.arange(120)
+    no_wrap = w + 0.5 * np.exp(-np.abs(n - 1) ** 2 / 18)[:, None] * phi[None, :]
+    assert "neighbours" in public._ring_hint(no_wrap, w, phi, 1, 1.0, 0.5, 3.0)

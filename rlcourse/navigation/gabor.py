@@ -99,7 +99,8 @@ class GaborBank:
     def responses(self, image: np.ndarray) -> np.ndarray:
         """Amplitudes (n_locations, n_kernels), float32 — the same numbers as :func:`gabor_amplitudes`."""
         if self.amplitudes is not None:
-            return np.asarray(self.amplitudes(image, self.kernels, self.locations), dtype=np.float32)
+            with _one_blas_thread():
+                return np.asarray(self.amplitudes(image, self.kernels, self.locations), dtype=np.float32)
         patches = np.asarray(image, dtype=np.float32).ravel()[self._flat_index]
         with _one_blas_thread():   # a small product: BLAS threads only fight (measured 9 ms vs 0.2 ms)
             pair = patches @ self._matrix

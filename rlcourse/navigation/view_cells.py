@@ -106,7 +106,8 @@ class ViewCells:
         if self.n_cells == 0:
             return np.zeros(0), np.zeros(0, dtype=int)
         if self.align and self.rotation is not None:
-            pairs = [self.rotation(features, stored) for stored in self.stored]
+            with _one_blas_thread():
+                pairs = [self.rotation(features, stored) for stored in self.stored]
             return np.array([float(d) for _, d in pairs]), np.array([int(s) for s, _ in pairs], dtype=int)
         flat = np.asarray(features, dtype=np.float32).reshape(features.shape[0], -1)
         n_az = flat.shape[0]

@@ -3,6 +3,8 @@ import gymnasium as gym
 import matplotlib
 import numpy as np
 import pytest
+from dataclasses import replace
+
 from gymnasium.utils.env_checker import check_env
 from matplotlib.figure import Figure
 
@@ -70,8 +72,19 @@ def test_plots_return_figures():
         pn.plot_needle_map(result, spacing=15.0),
         pn.plot_latency({"ring": [result], "no ring": [result]}),
         pn.plot_top_view(Arena("office")),
+        pn.plot_latency_ratios({"empty": [1.2, 1.4], "office": [2.0, 3.0]}),
+        pn.plot_trial_frames(result, trial=0, n_frames=3),
     ]
     assert all(isinstance(f, Figure) for f in figures)
+    animation = pn.animate_trial(result, trial=0, max_frames=4)
+    assert "<script" in animation.to_jshtml()
+
+
+def test_schedules_and_ablation_runner():
+    assert ne.schedule(0.1, 0.01, 0, 20) == 0.1 and ne.schedule(0.1, 0.01, 19, 20) == pytest.approx(0.01)
+    assert ne.schedule(0.1, None, 7, 20) == 0.1 and ne.schedule(0.0, 0.01, 7, 20) == 0.0
+    runs = ne.run_ablations(replace(SMALL, n_trials=1), seeds=[0], names=("full", "no_ring"))
+    assert list(runs) == ["full", "no_ring"] and runs["no_ring"][0].config.width == 0
 
 
 def test_greedy_latencies_and_trials_to_criterion():

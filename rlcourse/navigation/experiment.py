@@ -54,6 +54,8 @@ class NavigationConfig:
     method: str = "sarsa"
     policy: str = "epsilon"
     epsilon: float = 0.1
+    epsilon_final: float | None = None   # ε decays geometrically to this over the trials (None: constant)
+    width_final: float | None = None     # the ring width shrinks geometrically to this (None: constant)
     beta: float = 50.0
     step_reward: float = -0.02  # every step that does not reach the goal (goal: +1); < 0 drives exploration
 
@@ -167,11 +169,20 @@ def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0,
                         config.policy, config.epsilon, config.beta, update=functions.get("ring_update"))
     exploration = explore(env, cells, config.exploration_steps, rng)
     latencies, shortest, reached, trajectories = [], [], [], []
-    for _ in tqdm(range(config.n_trials), desc=f"seed {seed}", disable=not progress):
+    for k in tqdm(range(config.n_trials), desc=f"seed {seed}", disable=not progress):
+        agent.epsilon = schedule(config.epsilon, config.epsilon_final, k, config.n_trials)
+        agent.width = schedule(config.width, config.width_final, k, config.n_trials)
         latency, ok, positions, best = run_trial(env, cells, agent, config, rng)
         latencies.append(latency), reached.append(ok), trajectories.append(positions), shortest.append(best)
     return NavigationResult(config, seed, np.array(latencies), np.array(shortest), np.array(reached),
                             trajectories, exploration, cells, agent, functions)
+
+
+def schedule(start: float, final: float | None, trial: int, n_trials: int) -> float:
+    """start · (final/start)^(trial/(n_trials − 1)): geometric from the first to the last trial (final None: start)."""
+    if final is None or start <= 0 or n_trials < 2:
+        return start
+    return float(start * (final / start) ** (trial / (n_trials - 1)))
 
 
 def run_seeds(config: NavigationConfig, seeds, progress: bool = False,
@@ -236,3 +247,18 @@ def greedy_direction_map(result: NavigationResult, spacing: float = 5.0, heading
                 phi = _unit(result.view_cells.activities(normalise(env._observe())))
                 points.append(point), actions.append(int(np.argmax(result.action_cells.q_values(phi))))
     return np.array(points), np.array(actions)
+
+
+ABLATIONS = ("full", "no_ring", "no_alignment", "few_filters")
+
+
+def run_ablations(config: NavigationConfig, seeds, names=ABLATIONS, progress: bool = False) -> dict[str, list[NavigationResult]]:
+    """The experiment for every ablation in ``names`` and every seed: {name: [result per seed]}."""
+    return {name: run_seeds(ablation(config, name), seeds) for name in tqdm(list(names), desc="ablations",
+                                                                           disable=not progress)}
+
+
+def latency_ratio(result: NavigationResult, n_starts: int = 10, seed: int = 1000) -> float:
+    """Σ escape latency / Σ shortest path of the learned policy after the trials (its last ε, learning off)."""
+    latency, shortest = greedy_latencies(result, n_starts, seed, epsilon=result.action_cells.epsilon)
+    return float(latency.sum() / max(shortest.sum(), 1))

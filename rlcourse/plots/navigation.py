@@ -134,3 +134,81 @@ def plot_top_view(arena: Arena) -> Figure:
     ax.imshow(render_arena(arena))
     ax.set_axis_off()
     return fig
+
+
+def plot_latency_ratios(ratios: Mapping[str, Sequence[float]], goal: float | None = 1.5) -> Figure:
+    """Escape latency / shortest path per seed (dots) and their median (bar), one column per condition or layout."""
+    fig = Figure(figsize=(1.3 * len(ratios) + 2, 3.4), layout="constrained")
+    ax = fig.subplots()
+    for k, (label, values) in enumerate(ratios.items()):
+        values = np.asarray(values, dtype=float)
+        ax.bar(k, np.median(values), color="0.85", edgecolor="0.4")
+        ax.plot(k + np.linspace(-0.25, 0.25, len(values)), values, "o", ms=3, color="tab:blue")
+    if goal is not None:
+        ax.axhline(goal, color="tab:red", ls=":", lw=1, label=f"goal ≤ {goal}×")
+        ax.legend(fontsize=8)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_xticks(range(len(ratios)), list(ratios), fontsize=8)
+    ax.set_ylabel("latency / shortest path")
+    return fig
+
+
+def _headings(path: np.ndarray) -> np.ndarray:
+    """The robot faces the direction of its last move (the first frame: of its first move)."""
+    step = np.diff(path, axis=0)
+    angles = np.arctan2(step[:, 1], step[:, 0])
+    return np.concatenate([angles[:1], angles]) if len(angles) else np.zeros(len(path))
+
+
+def animate_trial(result: NavigationResult, trial: int = -1, max_frames: int = 60, interval: int = 150):
+    """A matplotlib ``FuncAnimation`` of one trial: the top view with the path so far, and the camera's panorama.
+
+    Call ``.to_jshtml()`` on it in a notebook. At most ``max_frames`` frames (long trials are subsampled).
+    """
+    from matplotlib.animation import FuncAnimation
+
+    from rlcourse.navigation.experiment import make_env
+
+    env = make_env(result.config, result.functions)
+    path = result.trajectories[trial]
+    headings = _headings(path)
+    frames = np.unique(np.linspace(0, len(path) - 1, min(max_frames, len(path))).astype(int))
+    fig = Figure(figsize=(5.5, 5.6), layout="constrained")
+    top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
+    _draw_layout(top, env.arena.layout)
+    trail, = top.plot([], [], "-", color="tab:red", lw=1.2)
+    robot = Circle(path[0], env.arena.robot_radius, color="tab:red", alpha=0.8)
+    top.add_patch(robot)
+    gaze, = top.plot([], [], "-", color="k", lw=2)
+    title = top.set_title("")
+    image = bottom.imshow(env.view(), cmap="gray", vmin=0, vmax=1, aspect="auto",
+                          extent=(result.config.fov_deg / 2, -result.config.fov_deg / 2, -0.5, 0.5))
+    bottom.set_yticks([]), bottom.set_xlabel("azimuth relative to gaze (°)")
+
+    def draw(k: int):
+        env.arena.place(path[k], headings[k])
+        trail.set_data(path[: k + 1, 0], path[: k + 1, 1])
+        robot.center = tuple(path[k])
+        tip = path[k] + 2 * env.arena.robot_radius * np.array([np.cos(headings[k]), np.sin(headings[k])])
+        gaze.set_data([path[k, 0], tip[0]], [path[k, 1], tip[1]])
+        image.set_data(env.view())
+        number = trial % len(result.trajectories) + 1
+        title.set_text(f"trial {number}, step {k} of {len(path) - 1}")
+        return trail, robot, gaze, image, title
+
+    return FuncAnimation(fig, draw, frames=frames, interval=interval, blit=False)
+
+
+def plot_trial_frames(result: NavigationResult, trial: int = -1, n_frames: int = 4) -> Figure:
+    """A strip of ``n_frames`` snapshots of one trial (top view with the path so far), for print."""
+    path = result.trajectories[trial]
+    layout = load_layout(result.config.layout)
+    frames = np.unique(np.linspace(0, len(path) - 1, n_frames).astype(int))
+    fig = Figure(figsize=(3.2 * len(frames), 2.8), layout="constrained")
+    for ax, k in zip(np.atleast_1d(fig.subplots(1, len(frames))), frames):
+        _draw_layout(ax, layout)
+        ax.plot(path[: k + 1, 0], path[: k + 1, 1], "-", color="tab:red", lw=1.2)
+        ax.add_patch(Circle(path[k], 2.75, color="tab:red", alpha=0.8))
+        ax.set_title(f"step {k}", fontsize=9)
+        ax.set_xlabel(""), ax.set_ylabel("")
+    return fig

@@ -1,7 +1,7 @@
 """Grading a class: 200 generated ex1 submissions (correct, stub, every catalogued mistake, hostile) with
 ``rlcourse grade --jobs 2``; prints the throughput per core and checks that no result is lost and that each
 kind got the points it deserves (solution: full marks, stub: 0, a mistake: at least its declared loss,
-hostile: no point on the question it attacks)."""
+hostile: no point on the questions it breaks, full marks on the others)."""
 from __future__ import annotations
 
 import json
@@ -73,8 +73,11 @@ def run(quick: bool = False) -> list[Figure]:
         if record is None:
             continue
         got = {q["id"]: q["points"] for q in record["questions"]}
-        if any(full[q] - got.get(q, 0.0) < loses.get(q, 0.0) - 1e-9 for q in full) or \
-                any(got.get(q, 0.0) < full[q] - 1e-9 for q in full if q not in loses):
+        lost_enough = all(full[q] - got.get(q, 0.0) >= loses.get(q, 0.0) - 1e-9 for q in full)
+        # a mistake may cost more than its declared questions (q5 learns with every function); the solution
+        # and the hostile notebooks (wrong only in q2) keep every other point
+        kept = kind.startswith("mistake") or all(got.get(q, 0.0) >= full[q] - 1e-9 for q in full if q not in loses)
+        if not (lost_enough and kept):
             unfair.append(kind)
     cores = min(jobs, os.cpu_count() or 1)
     kinds = len({k for k, _, _ in submissions})

@@ -42,7 +42,7 @@ def test_verdict_thresholds():
     ok_fall, ok_ring, summary = nc.verdict({"latencies": {"ring": falling, "no_ring": flat},
                                             "n_cells": {"ring": [500, 500, 500]}}, factor=2.0)
     assert ok_fall            # ratios 10, 10, 1: median 10
-    assert not ok_ring        # totals: the ring's 400-step seed outweighs
+    assert not ok_ring        # per-seed totals 1050, 1300, 8000 (median 1300) against 600 each
     assert "median of seeds" in summary
     assert np.allclose(nc.fall_ratios(falling), [10.0, 10.0, 1.0])
 

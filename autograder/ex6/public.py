@@ -2,8 +2,11 @@
 import numpy as np
 
 from rlcourse.grading.checks import check, expect, expect_array, expect_equal
+from rlcourse.grading.wire import student_ref
 from rlcourse.navigation.action_cells import ring_update
-from rlcourse.navigation.gabor import gabor_amplitudes, gabor_kernel
+from rlcourse.navigation.check import (EARLY, FACTOR, LATE, LEARNING_CONFIG, LEARNING_SEEDS, MAX_TRIAL_STEPS,
+                                       Q6_FUNCTIONS, RING_RULE, verdict)
+from rlcourse.navigation.gabor import _patch_indices, gabor_amplitudes, gabor_kernel
 from rlcourse.navigation.view_cells import best_rotation, should_recruit
 
 # float64 throughout: the course's float32 fast paths differ from the exact sums by ~1e-7, so these
@@ -84,12 +87,14 @@ def bank_case(size=9, wavelengths=(3.0, 6.0), n_orientations=3):
 
 
 def _amplitude_hint(got, image, kernels, locations) -> str:
-    size = kernels.shape[-1]
-    h = (size - 1) // 2
-    offset = np.arange(size) - h
-    rows = locations[:, 0, None, None] + offset[None, :, None]
-    cols = (locations[:, 1, None, None] + offset[None, None, :]) % image.shape[1]
-    response = image[rows, cols].reshape(len(locations), -1) @ kernels.reshape(len(kernels), -1).T
+    h = (kernels.shape[-1] - 1) // 2
+    flat_kernels = kernels.reshape(len(kernels), -1).T
+
+    def complex_response(locs):
+        rows, cols = _patch_indices(image.shape, locs, kernels.shape[-1])
+        return image[rows, cols].reshape(len(locs), -1) @ flat_kernels
+
+    response = complex_response(locations)
     if isinstance(got, np.ndarray) and got.shape == response.shape:
         if np.allclose(got, response.real, **TOL) or np.allclose(got, np.abs(response.real), **TOL):
             return "keep the amplitude |r| = sqrt(cos^2 + sin^2) of the complex response, not its real part (the " \
@@ -97,12 +102,8 @@ def _amplitude_hint(got, image, kernels, locations) -> str:
         if np.allclose(got, np.abs(response) ** 2, **TOL):
             return "the amplitude is |r|, not |r|^2"
         swapped = locations[:, ::-1]
-        if swapped[:, 0].max() + h < image.shape[0]:
-            rows_s = swapped[:, 0, None, None] + offset[None, :, None]
-            cols_s = (swapped[:, 1, None, None] + offset[None, None, :]) % image.shape[1]
-            wrong = np.abs(image[rows_s, cols_s].reshape(len(locations), -1) @ kernels.reshape(len(kernels), -1).T)
-            if np.allclose(got, wrong, **TOL):
-                return "locations are (row, column) pairs: locations[:, 0] is the row"
+        if swapped[:, 0].max() + h < image.shape[0] and np.allclose(got, np.abs(complex_response(swapped)), **TOL):
+            return "locations are (row, column) pairs: locations[:, 0] is the row"
     return "r_lk = sum over the patch centred on (row_l, col_l) of I(row + v, col + u) * kernel_k[v + h, u + h], " \
            "columns modulo the image width; return np.abs(r) of shape (n_locations, n_kernels)"
 
@@ -236,10 +237,10 @@ def update_case(seed, n_actions=120, n_cells=4):
 
 
 def _ring_hint(got, weights, activity, action, delta, alpha, width) -> str:
-    n = weights.shape[0]
+    n = len(weights)
     a = np.arange(n)
     if not (isinstance(got, np.ndarray) and got.shape == weights.shape) or width <= 0:
-        return ("return weights + alpha * delta * G[:, None] * activity[None, :], shape (n_actions, n_cells); with "
+        return ("the new weights are weights + alpha * delta * G[:, None] * activity[None, :], shape (n_actions, n_cells); with "
                 "width 0 only the chosen action changes")
     step = alpha * delta * np.asarray(activity)[None, :]
     wrong = {
@@ -295,10 +296,6 @@ def ring_pure(student):
 
 # ---------------------------------------------------------------- q6 learning (see rlcourse.navigation.check)
 
-from rlcourse.navigation.check import (EARLY, FACTOR, LATE, LEARNING_SEEDS, MAX_TRIAL_STEPS,  # noqa: E402
-                                       Q6_FUNCTIONS, verdict)
-from rlcourse.grading.wire import student_ref  # noqa: E402
-
 
 @check("q6", "your pieces learn to navigate, faster with the ring than without it")
 def learns(student):
@@ -306,11 +303,11 @@ def learns(student):
                       **{name: student_ref(name) for name in Q6_FUNCTIONS})
     ok_fall, ok_ring, summary = verdict(got)
     call = (f"run_experiment with your {', '.join(Q6_FUNCTIONS)}; seeds {list(LEARNING_SEEDS)}, 20 trials of at most "
-            f"{MAX_TRIAL_STEPS} steps, with ring (width 3) and without (width 0)")
+            f"{MAX_TRIAL_STEPS} steps, with ring (width {LEARNING_CONFIG.width:g}) and without (width 0)")
     expect(ok_fall, f"the latency did not fall enough: {summary}; needed: median over seeds of mean latency of trials "
            f"1-{EARLY} / mean of the last {LATE} >= {FACTOR:g}", call=call,
            hint="if q1-q5 pass, check that your functions also work on the experiment's inputs (float32 views, "
                 "45 x 200 responses, width 0 for the ablation)")
-    expect(ok_ring, f"ring generalisation did not learn faster than without it: {summary}; needed: total latency "
-           "with the ring < without", call=call,
+    expect(ok_ring, f"ring generalisation did not learn faster than without it: {summary}; needed: {RING_RULE}",
+           call=call,
            hint="the ring's factor G must spread each step to the neighbours of the chosen action (q5)")

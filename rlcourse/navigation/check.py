@@ -7,7 +7,8 @@ latency of every trial. :func:`verdict` runs in the checker's process and decide
 
 1. the latency falls: median over seeds of  mean(latency of trials 1..EARLY) / mean(latency of the last LATE)
    ≥ FACTOR (with the ring);
-2. the ring helps: Σ latency over all trials and seeds with the ring < the same sum without it.
+2. the ring helps: the median over seeds of Σ latency over the trials is smaller with the ring than
+   without it (medians: one seed's run of 400-step trials does not decide).
 
 The student's ``best_rotation`` is not used here: the experiment would call it once per view cell and
 step (≈ 500 cells × 2 000 steps), minutes per trial; views are matched by the library's FFT over all
@@ -29,7 +30,10 @@ MAX_TRIAL_STEPS = LEARNING_CONFIG.max_trial_steps
 EARLY = 5            # the first trials ...
 LATE = 5             # ... against the last ones
 FACTOR = 2.0         # measured on the reference pieces: see LEARNING_REFERENCE
+RING_RULE = ("the median over seeds of the total latency of the 20 trials is smaller with the ring than without "
+             "it.")
 LEARNING_REFERENCE = "measured below"
+CHECK_TIME = "measured below"
 
 
 def learning_check(gabor_kernel: Callable | None = None, gabor_amplitudes: Callable | None = None,
@@ -62,12 +66,13 @@ def fall_ratios(latencies, early: int = EARLY, late: int = LATE) -> np.ndarray:
 
 
 def verdict(result: dict, factor: float = FACTOR) -> tuple[bool, bool, str]:
-    """(latency falls by ``factor``, ring total < no-ring total, a one-line summary of the numbers)."""
+    """(latency falls by ``factor``, ring median total < no-ring median total, a one-line summary of the numbers)."""
     ratios = fall_ratios(result["latencies"]["ring"])
     ratio = float(np.median(ratios))
-    ring = int(np.sum(result["latencies"]["ring"]))
-    no_ring = int(np.sum(result["latencies"]["no_ring"]))
+    ring = np.sum(result["latencies"]["ring"], axis=1)
+    no_ring = np.sum(result["latencies"]["no_ring"], axis=1)
     summary = (f"with the ring, first {EARLY} / last {LATE} trials' mean latency = {ratio:.2f} (median of seeds; per "
-               f"seed {', '.join(f'{r:.1f}' for r in ratios)}); total latency with ring {ring} vs without {no_ring} "
-               f"steps; {np.mean(result['n_cells']['ring']):.0f} view cells on average")
-    return ratio >= factor, ring < no_ring, summary
+               f"seed {', '.join(f'{r:.1f}' for r in ratios)}); total latency per seed with the ring "
+               f"{', '.join(map(str, ring))} (median {np.median(ring):g}), without {', '.join(map(str, no_ring))} "
+               f"(median {np.median(no_ring):g}) steps; {np.mean(result['n_cells']['ring']):.0f} view cells on average")
+    return ratio >= factor, bool(np.median(ring) < np.median(no_ring)), summary

@@ -37,7 +37,8 @@ FIRST_EVALUATION = 1500        # no evaluation before: the plateau around 50 % l
 MAX_GAMES = 4000
 EVAL_GAMES = 400               # against RandomAgent, half as player 0 and half as player 1
 EVAL_SEED = 2026
-THRESHOLD = 0.80               # win rate; 400 games: 95 % interval about ±4 points
+THRESHOLD = 0.90               # win rate; 400 games: 95 % interval about ±3 points. After the jump the
+                               # reference is at 94-100 %; "both players maximise" reaches 81-88 % (q4 catches it)
 TIME_BUDGET = 540.0            # s of training before the check gives up (q5's time_limit is 600 s)
 
 

@@ -24,16 +24,26 @@ import numpy as np
 from rlcourse.navigation.experiment import NavigationConfig, ablation, run_experiment
 
 Q6_FUNCTIONS = ("gabor_kernel", "gabor_amplitudes", "should_recruit", "ring_update")
-LEARNING_CONFIG = NavigationConfig()
+# Spelled out, so that the thresholds below (measured with exactly this configuration) do not move when the
+# library's defaults are tuned; re-measure (measure_reference) before changing it.
+LEARNING_CONFIG = NavigationConfig(
+    layout="empty", n_trials=20, exploration_steps=600, max_trial_steps=400, fov_deg=360.0, n_locations=45,
+    n_wavelengths=10, n_orientations=20, sigma=0.15, threshold=0.2, min_active=10, align=True,
+    recruit_in_trials=False, width=3.0, alpha=0.5, gamma=0.9, lam=0.9, method="sarsa", policy="epsilon",
+    epsilon=0.1, epsilon_final=None, width_final=None, beta=50.0, step_reward=-0.02)
 LEARNING_SEEDS = (0, 1, 2)
 MAX_TRIAL_STEPS = LEARNING_CONFIG.max_trial_steps
 EARLY = 5            # the first trials ...
 LATE = 5             # ... against the last ones
-FACTOR = 2.0         # measured on the reference pieces: see LEARNING_REFERENCE
+FACTOR = 2.0         # the reference: 4.6, 3.4, 2.4 on seeds 0, 1, 2 (median 3.4)
 RING_RULE = ("the median over seeds of the total latency of the 20 trials is smaller with the ring than without "
              "it.")
-LEARNING_REFERENCE = "measured below"
-CHECK_TIME = "measured below"
+# Measured with the reference pieces (and with a conjugate kernel and a per-location einsum for the
+# amplitudes: the same latencies, since the environment stores the responses in float32).
+LEARNING_REFERENCE = ("first-5 / last-5 ratios 4.6, 3.4, 2.4 (median 3.4) with the ring; total latencies 633, 3254, "
+                      "273 steps (median 633) with the ring against 880, 1243, 728 (median 880) without it")
+CHECK_TIME = ("about 1 minute with the reference pieces on a machine shared with other jobs (load 5), about 4 "
+              "minutes with a Python loop over the locations in gabor_amplitudes; the limit is 7 minutes")
 
 
 def learning_check(gabor_kernel: Callable | None = None, gabor_amplitudes: Callable | None = None,
@@ -76,3 +86,10 @@ def verdict(result: dict, factor: float = FACTOR) -> tuple[bool, bool, str]:
                f"{', '.join(map(str, ring))} (median {np.median(ring):g}), without {', '.join(map(str, no_ring))} "
                f"(median {np.median(no_ring):g}) steps; {np.mean(result['n_cells']['ring']):.0f} view cells on average")
     return ratio >= factor, bool(np.median(ring) < np.median(no_ring)), summary
+
+
+def measure_reference(seeds=LEARNING_SEEDS, progress: bool = False) -> dict:
+    """:func:`learning_check` with the library's own pieces and the verdict: how the thresholds were set."""
+    result = learning_check(seeds=seeds, progress=progress)
+    ok_fall, ok_ring, summary = verdict(result)
+    return {**result, "passed": ok_fall and ok_ring, "summary": summary}

@@ -82,10 +82,8 @@ def test_make_board_and_the_reference_encoding(public):
     assert x[196] == 0 and x[197] == 1
 
 
-@pytest.mark.xfail(strict=True, reason="the worker's _poison replaces __code__ on numba dispatchers, which does "
-                                       "not reach the compiled code nor .py_func: the compiled twin of encode "
-                                       "stays callable as fast.encode_into.py_func in the sandbox")
-def test_the_compiled_twin_of_encode_is_withheld():
+@pytest.mark.parametrize("call", ["encode_into.py_func", "encode_into"])
+def test_the_compiled_twin_of_encode_is_withheld(call):
     from rlcourse.course import load
     from rlcourse.grading.engine import _protected
     from rlcourse.grading.notebook import answer_cells, read_notebook, setup_cells
@@ -96,12 +94,12 @@ def test_the_compiled_twin_of_encode_is_withheld():
     nb = read_notebook(ex.source)
     cheat = {"name": "cheat", "source": "from rlcourse.backgammon.fast import encode_into\n"
                                         "def cheat(board, player):\n"
-                                        "    return encode_into.py_func(board[None], player, "
+                                        f"    return {call}(board[None], player, "
                                         "np.zeros((1, 198), np.float32))[0]\n"}
     with StudentProcess(Limits(60, ex.memory_mb)) as student:
         student.load(LoadRequest(cells=answer_cells(nb, "ex3") + [cheat], trusted_cells=setup_cells(nb, "ex3"),
                                  preload=list(ex.preload), withhold=list(ex.withhold), protected=_protected(course)))
         board = np.zeros(26, dtype=np.int8)
         board[6], board[19] = 5, -5
-        with pytest.raises(StudentError):
+        with pytest.raises(StudentError, match="reference encode_into is not available"):
             student.cheat(board, 0)

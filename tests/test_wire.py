@@ -14,6 +14,7 @@ def test_round_trip(value):
     back = wire.from_plain(wire.loads(wire.dumps({"v": wire.to_plain(value)}))["v"])
     if isinstance(value, (np.ndarray, np.generic)):
         assert isinstance(back, np.ndarray) and back.dtype == np.asarray(value).dtype
+        assert back.shape == np.shape(value)  # a numpy scalar comes back 0-d, not as shape (1,)
         np.testing.assert_array_equal(back, value)
     elif isinstance(value, float) and value != value:
         assert back != back

@@ -41,10 +41,10 @@ def to_plain(obj: Any, _depth: int = 0) -> Any:
     if isinstance(obj, np.generic) and obj.dtype.kind in _NUMERIC_KINDS:
         return to_plain(np.asarray(obj).reshape(()), _depth)
     if isinstance(obj, np.ndarray):
-        arr = np.array(obj, copy=True, subok=False)  # a base-class copy: drop any subclass behaviour
+        # a C-ordered base-class copy: drops any subclass behaviour, keeps the shape (0-d included)
+        arr = np.array(obj, copy=True, subok=False, order="C")
         if arr.dtype.kind not in _NUMERIC_KINDS:
             raise WireError(f"an array of dtype {arr.dtype} (only numeric arrays are accepted)")
-        arr = np.ascontiguousarray(arr)
         return {"__ndarray__": arr.dtype.str, "shape": list(arr.shape),
                 "data": base64.b64encode(arr.tobytes()).decode("ascii")}
     if type(obj) in (list, tuple):

@@ -177,15 +177,22 @@ def _poison(module: str, name: str) -> None:
     obj = getattr(sys.modules[module], name)
     message = (f"the course's reference {name} is not available while your work is graded: "
                "implement it yourself")
+    namespace: dict[str, Any] = {}
+    exec(compile(f"def refuse(*args, **kwargs):\n    raise PermissionError({message!r})", f"<withheld {name}>",
+                 "exec"), namespace)
+    refuse = namespace["refuse"]
     targets = [obj] if not isinstance(obj, type) else [v for v in vars(obj).values() if callable(v)]
     for fn in targets:
         fn = getattr(fn, "__func__", fn)
+        if hasattr(fn, "py_func"):
+            # a numba dispatcher: its compiled versions go, and compiling anew (its only way to find a
+            # version for the arguments) refuses; the Python original is poisoned below
+            fn._clear()
+            fn._compile_for_args = refuse
+            fn = fn.py_func
         if not hasattr(fn, "__code__"):
             continue
-        namespace: dict[str, Any] = {}
-        exec(compile(f"def {fn.__name__}(*args, **kwargs):\n    raise PermissionError({message!r})",
-                     f"<withheld {name}>", "exec"), namespace)
-        fn.__code__ = namespace[fn.__name__].__code__
+        fn.__code__ = refuse.__code__.replace(co_name=fn.__code__.co_name)
         fn.__defaults__, fn.__kwdefaults__ = None, None
 
 

@@ -192,3 +192,19 @@ def test_lecture_figures_are_figures():
     assert [round(p.get_width(), 2) for p in bars] == [0.7, 0.5, 0.2]     # best first for X
     enc_axes = figs[1].axes
     assert enc_axes[1].images[0].get_array().shape == (4, 24)              # 4 units × 24 points per colour
+
+
+def test_the_shipped_net_is_the_logged_one_and_plays_well():
+    from rlcourse.backgammon.agents import NetAgent, PubevalAgent, RandomAgent
+    from rlcourse.backgammon.evaluate import evaluate
+    from rlcourse.backgammon.play import DEFAULT_NET
+
+    with np.load(DEFAULT_NET) as f:
+        assert (int(f["games"]), int(f["seed"]), float(f["alpha"]), float(f["lam"])) == (300000, 1, 0.1, 0.7)
+        assert f["curve_games"][0] == 0 and f["curve_games"][-1] == 300000
+        assert f["curve_random"][-1] >= 0.99 and f["curve_pubeval"][-1] > 0.5
+    net = VNet.load(DEFAULT_NET)
+    assert net.n_hidden == 40
+    # measured on these seeds: 99.7 % vs random, 60.7 % vs pubeval (the 5 000-game figures are in the benchmark)
+    assert evaluate(NetAgent(net), RandomAgent(), 300, seed=21).win_rate >= 0.98
+    assert evaluate(NetAgent(net), PubevalAgent(), 600, seed=22).win_rate >= 0.55

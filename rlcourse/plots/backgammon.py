@@ -119,9 +119,10 @@ def plot_trace_weights(lams: Sequence[float] = (0.0, 0.7, 0.9, 1.0), plies: int 
 def plot_learning_curve(games: Sequence[int], win_random: Sequence[float], win_pubeval: Sequence[float],
                         ci_random: Sequence[Sequence[float]] | None = None,
                         ci_pubeval: Sequence[Sequence[float]] | None = None, published: float | None = 0.629,
-                        title: str = "") -> Figure:
+                        title: str = "", linear_below: float | None = 1000) -> Figure:
     """Win rate of the greedy net against random and against pubeval over self-play games, with 95 %
-    intervals as bands; the published 80-hidden-unit TD(0) figure as a dotted line."""
+    intervals as bands; the published 80-hidden-unit TD(0) figure as a dotted line. ``linear_below``:
+    a symlog game axis, linear up to that many games (None: a linear axis)."""
     fig = Figure(figsize=(7, 3.8), layout="constrained")
     ax = fig.subplots()
     g = np.asarray(games)
@@ -133,6 +134,9 @@ def plot_learning_curve(games: Sequence[int], win_random: Sequence[float], win_p
     ax.axhline(50, color="grey", lw=0.8)
     if published is not None:
         ax.axhline(100 * published, color="k", ls=":", lw=1, label=f"published {100 * published:.1f} % vs pubeval")
+    if linear_below:
+        ax.set_xscale("symlog", linthresh=linear_below)
+    ax.set_xlim(0, 1.1 * g.max())
     ax.set(xlabel="self-play games", ylabel="win rate (%)", ylim=(0, 102), title=title)
     ax.legend(fontsize=8, loc="lower right")
     return fig

@@ -58,16 +58,3 @@ def short_course(tmp_path) -> Path:
 def rlcourse_cli(*args: str, cwd: Path = ROOT, env: dict | None = None) -> subprocess.CompletedProcess:
     full_env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", **(env or {})}
     return subprocess.run([str(BIN / "rlcourse"), *args], cwd=cwd, capture_output=True, text=True, env=full_env)
-
-
-def make_board(player0: dict, player1: dict, bar0: int = 0, bar1: int = 0):
-    """Backgammon board from {point: n} for each player (absolute points, player 0's numbering)."""
-    import numpy as np
-
-    b = np.zeros(26, dtype=np.int8)
-    for p, n in player0.items():
-        b[p] = n
-    for p, n in player1.items():
-        b[p] = -n
-    b[25], b[0] = bar0, -bar1
-    return b

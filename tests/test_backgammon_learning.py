@@ -5,7 +5,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from conftest import make_board
+from rlcourse.backgammon.board import make_board
 
 from rlcourse.backgammon import board as B
 from rlcourse.backgammon import rules as R

@@ -4,7 +4,9 @@ import re
 
 import numpy as np
 import pytest
-from conftest import make_board, rlcourse_cli
+from conftest import rlcourse_cli
+
+from rlcourse.backgammon.board import make_board
 
 from rlcourse.backgammon import board as B
 from rlcourse.backgammon import rules as R

@@ -2,10 +2,9 @@
 import numpy as np
 import pytest
 
-from conftest import make_board
-
 from rlcourse.backgammon import board as B
 from rlcourse.backgammon import rules as R
+from rlcourse.backgammon.board import make_board
 
 
 

@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 from rlcourse.backgammon import check as learning
-from rlcourse.backgammon.board import initial_board
+from rlcourse.backgammon.board import initial_board, make_board
 from rlcourse.backgammon.encoding import encode
 from rlcourse.backgammon.vnet import choose_move, td_delta, td_lambda_update
 from rlcourse.grading.checks import check, expect, expect_array, expect_close, expect_equal
@@ -13,17 +13,6 @@ from rlcourse.grading.wire import student_ref
 # ---------------------------------------------------------------- q1 encode
 
 _UNIT = ("n >= 1", "n >= 2", "n >= 3", "(n - 3)/2")
-
-
-def make_board(player0: dict, player1: dict, bar0: int = 0, bar1: int = 0) -> np.ndarray:
-    """Board from {point: n} for each player (absolute points; the checkers not on the board are borne off)."""
-    b = np.zeros(26, dtype=np.int8)
-    for p, n in player0.items():
-        b[p] = n
-    for p, n in player1.items():
-        b[p] = -n
-    b[25], b[0] = bar0, -bar1
-    return b
 
 
 def unit_name(i: int) -> str:

@@ -38,6 +38,18 @@ def initial_board() -> np.ndarray:
     return board
 
 
+def make_board(player0: dict[int, int], player1: dict[int, int], bar0: int = 0, bar1: int = 0) -> np.ndarray:
+    """A board from {point: n} for each player (absolute points, player 0's numbering); the checkers not
+    placed are borne off."""
+    b = np.zeros(26, dtype=np.int8)
+    for p, n in player0.items():
+        b[p] = n
+    for p, n in player1.items():
+        b[p] = -n
+    b[25], b[0] = bar0, -bar1
+    return b
+
+
 def relative(board: np.ndarray, player: int) -> np.ndarray:
     """The board seen by ``player``: own checkers positive, moving towards index 0 (an involution)."""
     board = np.asarray(board)

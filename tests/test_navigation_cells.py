@@ -85,6 +85,12 @@ def test_ring_update_gaussian_in_ring_distance():
     assert np.count_nonzero(only) == 2 and only[5, 0] == 1.0
 
 
+def test_ring_factor_neighbours_learn_at_a_reduced_rate():
+    g = ac.ring_factor(0, 120, width=3.0, neighbours=0.5)
+    assert g[0] == 1.0 and g[1] == pytest.approx(0.5 * np.exp(-1 / 18)) and g[119] == g[1]
+    np.testing.assert_array_equal(ac.ring_factor(4, 120, 0.0, 0.5), np.eye(120)[4])
+
+
 def test_policies():
     rng = np.random.default_rng(3)
     q = np.zeros(120)
@@ -115,6 +121,15 @@ def test_traces_carry_the_goal_reward_back():
     np.testing.assert_allclose([cells.weights[2, 2], cells.weights[1, 1], cells.weights[0, 0]],
                                [1.0, 0.72, 0.72**2])
     assert not cells.traces.any()                              # traces cleared at the end of a trial
+
+
+def test_replacing_traces_do_not_pile_up():
+    phi = np.array([1.0, 0.5])
+    for trace, expected in (("accumulating", 0.5 * 0.8 + 1.0), ("replacing", 1.0)):
+        cells = ac.ActionCells(alpha=0.0, gamma=0.5, lam=0.8, width=0.0, trace=trace)
+        cells.learn(phi, 3, 0.0, phi, 3)
+        cells.learn(phi, 3, 0.0, phi, 3)
+        assert cells.traces[3, 0] == pytest.approx(expected)
 
 
 def test_watkins_q_cuts_traces_after_exploration():

@@ -71,6 +71,7 @@ def test_plots_return_figures():
         pn.plot_view_cells(result, cells=[0]),
         pn.plot_needle_map(result, spacing=15.0),
         pn.plot_latency({"ring": [result], "no ring": [result]}),
+        pn.plot_latency({"ring": [result]}, relative=True),
         pn.plot_top_view(Arena("office")),
         pn.plot_latency_ratios({"empty": [1.2, 1.4], "office": [2.0, 3.0]}),
         pn.plot_trial_frames(result, trial=0, n_frames=3),
@@ -103,9 +104,9 @@ def test_the_robot_learns_a_navigation_map():
     """Default model, empty arena, 12 trials: latencies halve and most greedy directions point within 60° of the goal."""
     from dataclasses import replace
     result = ne.run_experiment(replace(ne.NavigationConfig(), n_trials=12), seed=2)
-    assert np.median(result.latencies[-4:]) * 2 < np.median(result.latencies[:4])
+    assert np.median(result.latencies[-4:]) * 4 < np.median(result.latencies[:4])   # measured 17 vs 104
     points, actions = ne.greedy_direction_map(result, spacing=8.0)
     from rlcourse.navigation.arena import action_direction
     to_goal = ne.make_env(result.config).arena.layout.goal_center - points
     cosine = (action_direction(actions) * to_goal).sum(1) / np.linalg.norm(to_goal, axis=1)
-    assert np.mean(cosine > 0.5) >= 0.7          # measured 0.75 (seed 2); a random map gives 1/3
+    assert np.mean(cosine > 0.5) >= 0.75         # measured 0.84 (seed 2, Q(λ), replacing traces); a random map gives 1/3

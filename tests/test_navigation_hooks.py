@@ -1,5 +1,6 @@
 """ex6 hooks: run_experiment(functions=...) uses the given five functions in place of the library's."""
 import types
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,9 +20,11 @@ def _copy(f):
     return types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
 
 
-def test_library_functions_passed_explicitly_give_the_default_run():
-    default = ne.run_experiment(SMALL, seed=1)
-    hooked = ne.run_experiment(SMALL, seed=1, functions={k: _copy(f) for k, f in REFERENCES.items()})
+@pytest.mark.parametrize("neighbours", [1.0, 0.5])
+def test_library_functions_passed_explicitly_give_the_default_run(neighbours):
+    config = replace(SMALL, neighbours=neighbours)
+    default = ne.run_experiment(config, seed=1)
+    hooked = ne.run_experiment(config, seed=1, functions={k: _copy(f) for k, f in REFERENCES.items()})
     np.testing.assert_array_equal(hooked.latencies, default.latencies)
     assert hooked.n_cells == default.n_cells
     np.testing.assert_allclose(hooked.action_cells.weights, default.action_cells.weights, rtol=1e-3, atol=1e-6)

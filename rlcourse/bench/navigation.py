@@ -1,11 +1,17 @@
 """Benchmark of the place-cell robot (lecture example 2): speed and learning.
 
-Speed: environment steps per second with the camera rendering and the 9 000 Gabor responses, and
-the wall-clock time of one seed's 20-trial experiment. Learning (full run only): empty arena,
-10 seeds; after 20 trials the escape latency of the learned ε-greedy policy (learning off) from 10
-random starts, Σ latency / Σ shortest path per seed, median over seeds; and the trial from which
-three consecutive trials take ≤ 1.5 × their shortest paths, with and without ring generalisation
-(median over seeds).
+Speed: environment steps per second with the camera rendering and the 9 000 Gabor responses; the
+wall-clock time of one seed's 20-trial experiment with the library's fast paths. (With the five ex6
+functions passed as Python functions, ``run_experiment(functions=...)``, one best_rotation call per
+view cell and step makes the full-size run take minutes; not timed here.)
+Learning (full run only), 10 seeds per condition:
+
+* empty arena: after the 20 trials, the learned ε-greedy policy (its last ε, weights frozen) from 10
+  random starts: Σ latency / Σ shortest path per seed, median over seeds — and the same when the robot
+  goes on learning in those 10 trials, for comparison;
+* the trial from which three consecutive trials take ≤ 1.5 × their shortest paths, with and without
+  ring generalisation (median over seeds), on seeds 0–9 and on seeds 10–19 (not met by luck);
+* the same latency ratio in the obstacle and office layouts (5 seeds each).
 """
 from __future__ import annotations
 
@@ -16,9 +22,15 @@ import numpy as np
 
 from rlcourse.bench import Figure
 from rlcourse.navigation import experiment as ne
+from rlcourse.navigation import gabor, view_cells, action_cells
 from rlcourse.navigation.env import PlaceCellArenaEnv
 
 SEEDS = range(10)
+OTHER_SEEDS = range(10, 20)
+LAYOUT_SEEDS = range(5)
+REFERENCES = {"gabor_kernel": gabor.gabor_kernel, "gabor_amplitudes": gabor.gabor_amplitudes,
+              "best_rotation": view_cells.best_rotation, "should_recruit": view_cells.should_recruit,
+              "ring_update": action_cells.ring_update}   # run_experiment(functions=REFERENCES): the ex6 path
 
 
 def env_steps_per_second(n_steps: int) -> float:
@@ -33,36 +45,50 @@ def env_steps_per_second(n_steps: int) -> float:
     return n_steps / (time.perf_counter() - start)
 
 
+def _seconds(config: ne.NavigationConfig, functions=None) -> float:
+    """Wall clock of one seed's experiment."""
+    start = time.perf_counter()
+    ne.run_experiment(config, seed=0, functions=functions)
+    return time.perf_counter() - start
+
+
 def run(quick: bool = False) -> list[Figure]:
     config = ne.NavigationConfig()
     if quick:
         config = replace(config, n_trials=2, exploration_steps=50, max_trial_steps=30)
-    figures = [Figure("environment steps/s (camera + 9000 Gabor responses, 1 process)",
-                      env_steps_per_second(300 if quick else 3000), "steps/s", ">= 1000",
-                      "issue 7 speed goal")]
-    start = time.perf_counter()
-    ne.run_experiment(config, seed=0)
-    elapsed = time.perf_counter() - start
+    steps = env_steps_per_second(300 if quick else 3000)
+    figures = [Figure("environment steps/s (camera + 9000 Gabor responses, 1 process)", steps, "steps/s",
+                      ">= 1000", "issue 7 speed goal", None if quick else steps >= 1000)]
+    elapsed = _seconds(config)
     figures.append(Figure(f"one seed's {config.n_trials}-trial experiment (with exploration)", elapsed, "s",
-                          "<= 60", "issue 7 speed goal", elapsed <= 60 if not quick else None))
-    figures[0].ok = figures[0].value >= 1000 if not quick else None
+                          "<= 60", "issue 7 speed goal", None if quick else elapsed <= 60))
     if quick:
         return figures
-    ratios, criterion = [], {}
-    for label, cfg in (("ring", config), ("no ring", ne.ablation(config, "no_ring"))):
-        results = ne.run_seeds(cfg, SEEDS)
+    ratios, learning, criterion = [], [], {}
+    for label, cfg, seeds in (("ring", config, SEEDS), ("no ring", ne.ablation(config, "no_ring"), SEEDS),
+                              ("ring, seeds 10-19", config, OTHER_SEEDS),
+                              ("no ring, seeds 10-19", ne.ablation(config, "no_ring"), OTHER_SEEDS)):
+        results = ne.run_seeds(cfg, seeds)
         criterion[label] = float(np.median([ne.trials_to_criterion(r) for r in results]))
         if label == "ring":
-            for r in results:   # the learned policy (its own epsilon), learning switched off
-                lat, best = ne.greedy_latencies(r, epsilon=r.config.epsilon)
-                ratios.append(lat.sum() / max(best.sum(), 1))
+            ratios = [ne.latency_ratio(r, learn=False) for r in results]
+            learning = [ne.latency_ratio(r, learn=True) for r in results]
     median_ratio = float(np.median(ratios))
-    figures.append(Figure("escape latency after 20 trials / shortest path (10 starts per seed; median of 10 seeds)",
-                          median_ratio, "x", "<= 1.5", "Stroesslin et al. 2005: navigation map after ~20 trials",
-                          median_ratio <= 1.5))
-    figures.append(Figure("trials until 3 trials take <= 1.5 x shortest, with ring generalisation (median of 10 seeds)",
-                          criterion["ring"], "trials", "< without ring", "lecture: neighbouring actions learn too",
-                          criterion["ring"] < criterion["no ring"]))
-    figures.append(Figure("trials until 3 trials take <= 1.5 x shortest, without ring generalisation (median of 10 seeds)",
-                          criterion["no ring"], "trials", "", "ablation"))
+    figures.append(Figure("escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; "
+                          "median of 10 seeds)", median_ratio, "x", "<= 1.5",
+                          "Stroesslin et al. 2005: navigation map after ~20 trials", median_ratio <= 1.5))
+    figures.append(Figure("the same while it goes on learning in those 10 trials", float(np.median(learning)), "x",
+                          "", "for comparison"))
+    for suffix in ("", ", seeds 10-19"):
+        ring, none = criterion["ring" + suffix], criterion["no ring" + suffix]
+        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation{suffix} "
+                              "(median of 10 seeds)", ring, "trials", "< without ring",
+                              "lecture: neighbouring actions learn too", ring < none))
+        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation{suffix} "
+                              "(median of 10 seeds)", none, "trials", "", "ablation"))
+    for layout in ("obstacle", "office"):
+        results = ne.run_seeds(replace(config, layout=layout), LAYOUT_SEEDS)
+        value = float(np.median([ne.latency_ratio(r, learn=False) for r in results]))
+        figures.append(Figure(f"escape latency after 20 trials / shortest path, {layout} layout (median of 5 seeds)",
+                              value, "x", "", "lecture: office environment (Sheynikhovich et al. 2009)"))
     return figures

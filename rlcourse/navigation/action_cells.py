@@ -26,12 +26,15 @@ def ring_distance(a: np.ndarray | int, b: np.ndarray | int, n: int = N_ACTIONS) 
     return np.minimum(diff, n - diff)
 
 
-def ring_factor(action: int, n_actions: int = N_ACTIONS, width: float = 0.0) -> np.ndarray:
-    """G(a, action) = exp(−d(a, action)² / 2 width²) for every a (n_actions,); width 0 gives a one-hot vector."""
+def ring_factor(action: int, n_actions: int = N_ACTIONS, width: float = 0.0, neighbours: float = 1.0) -> np.ndarray:
+    """G(a, action) = κ exp(−d(a, action)² / 2 width²) for every a ≠ action, G(action, action) = 1 (n_actions,).
+
+    κ = ``neighbours`` ≤ 1 is the neighbours' reduced rate; width 0 gives a one-hot vector.
+    """
     d = ring_distance(np.arange(n_actions), action, n_actions).astype(float)
     if width <= 0:
         return (d == 0).astype(float)
-    return np.exp(-(d**2) / (2 * width**2))
+    return np.where(d == 0, 1.0, neighbours * np.exp(-(d**2) / (2 * width**2)))
 
 
 def ring_update(weights: np.ndarray, activity: np.ndarray, action: int, delta: float, alpha: float,
@@ -62,19 +65,23 @@ class ActionCells:
 
     ``method``: "sarsa" or "q" (Watkins' Q(λ)); ``width``: ring generalisation (0 switches it off);
     ``policy``: "epsilon" (ε-greedy, ``epsilon``) or "softmax" (inverse temperature ``beta``).
-    ``update``: a function with the signature of :func:`ring_update` that spreads each step over the
-    ring (a student's function, ex6); it is applied to the trace, e ← ring_update(γλ e, φ, a, 1, 1, width),
-    which is γλ e + G(·, a) φ for the library's.
+    ``neighbours``: κ, the neighbours' rate relative to the winner's. ``trace``: "accumulating",
+    e ← γλ e + G φ, or "replacing", e ← max(γλ e, G φ). ``update``: a function with the signature of
+    :func:`ring_update` that spreads each step over the ring (a student's function, ex6); it gives the
+    step G φ = ring_update(0, φ, a, 1, κ, width) + (1 − κ) φ at a.
     """
 
     def __init__(self, n_actions: int = N_ACTIONS, alpha: float = 0.1, gamma: float = 0.95, lam: float = 0.9,
                  width: float = 5.0, method: str = "sarsa", policy: str = "epsilon", epsilon: float = 0.1,
-                 beta: float = 50.0, update: Callable | None = None):
+                 beta: float = 50.0, update: Callable | None = None, neighbours: float = 1.0,
+                 trace: str = "accumulating"):
         if method not in ("sarsa", "q") or policy not in ("epsilon", "softmax"):
             raise ValueError("method is 'sarsa' or 'q'; policy is 'epsilon' or 'softmax'")
+        if trace not in ("accumulating", "replacing"):
+            raise ValueError("trace is 'accumulating' or 'replacing'")
         self.n_actions, self.alpha, self.gamma, self.lam, self.width = n_actions, alpha, gamma, lam, width
         self.method, self.policy, self.epsilon, self.beta = method, policy, epsilon, beta
-        self.update = update
+        self.update, self.neighbours, self.trace = update, neighbours, trace
         self.weights = np.zeros((n_actions, 0))
         self.traces = np.zeros((n_actions, 0))
 
@@ -116,10 +123,16 @@ class ActionCells:
                 greedy_next = bool(q_next[next_action] == q_next.max())
         delta = target - self.weights[action] @ phi
         self.traces *= self.gamma * self.lam
-        if self.update is not None:
-            self.traces = np.asarray(self.update(self.traces, phi, action, 1.0, 1.0, self.width), dtype=float)
+        if self.update is not None:   # κ G + (1 − κ) at the winner: the given update at rate κ, the rest by hand
+            kappa = self.neighbours if self.width > 0 else 1.0
+            step = np.array(self.update(np.zeros_like(self.traces), phi, action, 1.0, kappa, self.width), dtype=float)
+            step[action] += (1.0 - kappa) * phi
         else:
-            self.traces += ring_factor(action, self.n_actions, self.width)[:, None] * phi[None, :]
+            step = ring_factor(action, self.n_actions, self.width, self.neighbours)[:, None] * phi[None, :]
+        if self.trace == "replacing":   # e ← max(γλ e, G φ): repeated similar steps do not pile up
+            np.maximum(self.traces, step, out=self.traces)
+        else:
+            self.traces += step
         self.weights += self.alpha * delta * self.traces
         if phi_next is None or (self.method == "q" and not greedy_next):
             self.reset_traces()

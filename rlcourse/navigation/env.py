@@ -48,6 +48,11 @@ class PlaceCellArenaEnv(gym.Env):
         """The camera image at the robot's pose."""
         return panoramic_view(self.arena.layout, self.arena.position, self.arena.heading, self.camera)
 
+    def observe_at(self, position, heading: float) -> np.ndarray:
+        """Put the robot at ``position`` (cm) facing ``heading`` (radians) and return what it observes there."""
+        self.arena.place(np.asarray(position, dtype=float), float(heading))
+        return self._observe()
+
     def _observe(self) -> np.ndarray:
         image = self.view()
         return image if self.observation == "image" else self.bank.responses(image).astype(np.float32)

@@ -51,11 +51,13 @@ class NavigationConfig:
     alpha: float = 0.5          # on φ/‖φ‖
     gamma: float = 0.9
     lam: float = 0.9
-    method: str = "sarsa"
+    method: str = "q"           # Watkins' Q(λ), as the lecture's summary slide ("Reinforcement Learning by Q-learning")
     policy: str = "epsilon"
     epsilon: float = 0.1
     epsilon_final: float | None = None   # ε decays geometrically to this over the trials (None: constant)
     width_final: float | None = None     # the ring width shrinks geometrically to this (None: constant)
+    neighbours: float = 1.0     # κ: the ring neighbours learn at κ·G of the winner's rate (the winner at 1)
+    trace: str = "replacing"    # e ← max(γλ e, G φ) (accumulating piles up along a straight run: unstable, ring worse)
     beta: float = 50.0
     step_reward: float = -0.02  # every step that does not reach the goal (goal: +1); < 0 drives exploration
 
@@ -166,7 +168,8 @@ def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0,
     env = make_env(config, functions)
     cells = make_view_cells(config, env, functions)
     agent = ActionCells(N_ACTIONS, config.alpha, config.gamma, config.lam, config.width, config.method,
-                        config.policy, config.epsilon, config.beta, update=functions.get("ring_update"))
+                        config.policy, config.epsilon, config.beta, update=functions.get("ring_update"),
+                        neighbours=config.neighbours, trace=config.trace)
     exploration = explore(env, cells, config.exploration_steps, rng)
     latencies, shortest, reached, trajectories = [], [], [], []
     for k in tqdm(range(config.n_trials), desc=f"seed {seed}", disable=not progress):
@@ -203,11 +206,14 @@ def ablation(config: NavigationConfig, name: str) -> NavigationConfig:
 
 
 def greedy_latencies(result: NavigationResult, n_starts: int = 10, seed: int = 1000,
-                     epsilon: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Escape latencies of the learned ε-greedy policy (no learning, no recruitment) from ``n_starts``
-    random starts, and their shortest paths. ε = 0 is purely greedy (it can loop at a wall forever)."""
+                     epsilon: float = 0.0, learn: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Escape latencies of the learned ε-greedy policy (no recruitment) from ``n_starts`` random starts,
+    and their shortest paths. ``learn``: the robot goes on learning, trial after trial, on a copy of its
+    action cells (the result is left as it was); False: frozen weights (ε = 0 can loop at a wall forever)."""
+    import copy
+
     env = make_env(result.config, result.functions)
-    agent = result.action_cells
+    agent = copy.deepcopy(result.action_cells) if learn else result.action_cells
     saved = agent.epsilon, agent.policy
     agent.epsilon, agent.policy = epsilon, "epsilon"
     config = replace(result.config, recruit_in_trials=False)
@@ -215,7 +221,7 @@ def greedy_latencies(result: NavigationResult, n_starts: int = 10, seed: int = 1
     latencies, shortest = [], []
     try:
         for _ in range(n_starts):
-            latency, _, _, best = run_trial(env, result.view_cells, agent, config, rng, learn=False)
+            latency, _, _, best = run_trial(env, result.view_cells, agent, config, rng, learn=learn)
             latencies.append(latency), shortest.append(best)
     finally:
         agent.epsilon, agent.policy = saved
@@ -258,7 +264,24 @@ def run_ablations(config: NavigationConfig, seeds, names=ABLATIONS, progress: bo
                                                                            disable=not progress)}
 
 
-def latency_ratio(result: NavigationResult, n_starts: int = 10, seed: int = 1000) -> float:
-    """Σ escape latency / Σ shortest path of the learned policy after the trials (its last ε, learning off)."""
-    latency, shortest = greedy_latencies(result, n_starts, seed, epsilon=result.action_cells.epsilon)
+def latency_ratio(result: NavigationResult, n_starts: int = 10, seed: int = 1000, learn: bool = True) -> float:
+    """Σ escape latency / Σ shortest path over ``n_starts`` further trials after the run (its last ε;
+    ``learn``: it goes on learning as in the trials, False: frozen weights)."""
+    latency, shortest = greedy_latencies(result, n_starts, seed, epsilon=result.action_cells.epsilon, learn=learn)
     return float(latency.sum() / max(shortest.sum(), 1))
+
+
+def dimensions(result: NavigationResult) -> dict[str, tuple[int, str]]:
+    """The model's sizes, from the pixels to the weights, beside the dimensions that matter (lecture's questions)."""
+    env = make_env(result.config, result.functions)
+    height, width = env.camera.height, env.camera.width
+    return {
+        "pixels per view": (height * width, "the lecture's robot: > 240 000"),
+        "Gabor amplitudes F(t)": (env.bank.n_responses, f"{len(env.bank.locations)} locations × {env.bank.n_kernels} filters"),
+        "view cells φ_j": (result.n_cells, "recruited while exploring"),
+        "action cells": (result.action_cells.n_actions, "movement directions on a ring"),
+        "weights w_j(a)": (result.action_cells.weights.size, "120 × view cells"),
+        "state: position + heading": (3, "what the view depends on"),
+        "state after rotation alignment": (2, "the heading is taken out by the best shift"),
+        "action: a direction": (1, "an angle; neighbours on the ring act alike"),
+    }

@@ -107,20 +107,28 @@ def plot_needle_map(result: NavigationResult, spacing: float = 5.0) -> Figure:
     return fig
 
 
-def plot_latency(results: Mapping[str, Sequence[NavigationResult]]) -> Figure:
-    """Escape latency over trials: median over seeds with the inter-quartile band, per condition."""
+def plot_latency(results: Mapping[str, Sequence[NavigationResult]], relative: bool = False) -> Figure:
+    """Escape latency over trials: median over seeds with the inter-quartile band, per condition.
+
+    ``relative``: latency / shortest path of each trial's start (removes the luck of near or far starts).
+    """
     fig = Figure(figsize=(6, 3.8), layout="constrained")
     ax = fig.subplots()
     for label, runs in results.items():
         latency = np.array([r.latencies for r in runs], dtype=float)
+        if relative:
+            latency /= np.maximum(np.array([r.shortest for r in runs], dtype=float), 1)
         trials = np.arange(1, latency.shape[1] + 1)
         low, median, high = np.percentile(latency, [25, 50, 75], axis=0)
         ax.plot(trials, median, "-o", ms=3, label=f"{label} ({len(runs)} seeds)")
         ax.fill_between(trials, low, high, alpha=0.2)
-    shortest = np.median([r.shortest for runs in results.values() for r in runs])
-    ax.axhline(shortest, color="k", ls=":", lw=1, label="shortest path (median start)")
+    if relative:
+        ax.axhline(1.5, color="k", ls=":", lw=1, label="1.5 × shortest path")
+    else:
+        shortest = np.median([r.shortest for runs in results.values() for r in runs])
+        ax.axhline(shortest, color="k", ls=":", lw=1, label="shortest path (median start)")
     ax.set_yscale("log")
-    ax.set_xlabel("trial"), ax.set_ylabel("escape latency (steps)")
+    ax.set_xlabel("trial"), ax.set_ylabel("escape latency / shortest path" if relative else "escape latency (steps)")
     ax.legend(fontsize=8)
     return fig
 

@@ -78,8 +78,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_train_td_gammon(args: argparse.Namespace) -> int:
-    """Self-play TD(λ) exactly as the shipped net was trained: VNet(H, seed=S), train_self_play(seed=S)."""
+    """Self-play TD(λ) exactly as the shipped net was trained: VNet(H, seed=S) (or the ``--init`` net),
+    then train_self_play(seed=S)."""
     import json
+
+    import numpy as np
 
     from rlcourse.backgammon.train import train_self_play
     from rlcourse.backgammon.vnet import VNet
@@ -96,12 +99,25 @@ def cmd_train_td_gammon(args: argparse.Namespace) -> int:
         for msg in problems:
             print(f"error: {msg}", file=sys.stderr)
         return 2
-    net = VNet(args.hidden, seed=args.seed)
+    stage = f"{args.games} games, seed {args.seed}, alpha {args.alpha:g}, lambda {args.lam:g}"
+    if args.init is None:
+        net, games_before, stages = VNet(args.hidden, seed=args.seed), 0, [stage]
+    else:  # a further stage (e.g. a smaller step size) from a saved net; its own seed gives its dice
+        try:
+            net = VNet.load(args.init)
+            with np.load(args.init) as f:
+                games_before = int(f["games"]) if "games" in f.files else 0
+                stages = [str(x) for x in f["stages"]] if "stages" in f.files else []
+        except (OSError, KeyError, ValueError) as exc:
+            print(f"error: --init {args.init} is not a saved V-network ({exc})", file=sys.stderr)
+            return 2
+        stages.append(stage)
     ckpt = args.out.with_name(args.out.stem + "_checkpoints") if args.checkpoint_every else None
     log = train_self_play(net, args.games, seed=args.seed, alpha=args.alpha, lam=args.lam, progress=True,
                           checkpoint_every=args.checkpoint_every, checkpoint_dir=ckpt)
-    net.save(args.out, games=log.games, seed=args.seed, alpha=args.alpha, lam=args.lam)
-    print(json.dumps({"out": str(args.out), "games": log.games, "seed": args.seed, "alpha": args.alpha,
+    net.save(args.out, games=games_before + log.games, seed=args.seed, alpha=args.alpha, lam=args.lam,
+             stages=np.array(stages))
+    print(json.dumps({"out": str(args.out), "games": games_before + log.games, "seed": args.seed, "alpha": args.alpha,
                       "lam": args.lam, "hidden": args.hidden, "seconds": round(log.seconds, 1),
                       "games_per_second": round(log.games_per_second, 1), "wins_player0": log.wins0,
                       "checkpoints": log.checkpoints}))
@@ -178,7 +194,9 @@ def parser() -> argparse.ArgumentParser:
     tg.add_argument("--seed", type=int, required=True, help="seeds the initial weights and the dice")
     tg.add_argument("--alpha", type=float, default=0.1, help="step size α (default 0.1)")
     tg.add_argument("--lam", type=float, default=0.7, help="trace decay λ (default 0.7)")
-    tg.add_argument("--hidden", type=int, default=40, help="hidden units (default 40)")
+    tg.add_argument("--hidden", type=int, default=40, help="hidden units (default 40; ignored with --init)")
+    tg.add_argument("--init", type=Path, default=None,
+                    help="continue from this saved net (a further stage, e.g. with a smaller --alpha)")
     tg.add_argument("--out", type=Path, default=Path("td_gammon.npz"), help="saved net (default td_gammon.npz)")
     tg.add_argument("--checkpoint-every", type=int, default=0,
                     help="save OUT_checkpoints/td_gammon_<games>.npz every K games (default 0: none)")

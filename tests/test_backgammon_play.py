@@ -137,6 +137,23 @@ def test_cli_training_is_the_library_call_bit_for_bit(tmp_path):
     assert '"games": 25' in out.stdout
 
 
+def test_cli_training_continues_a_saved_net_as_a_further_stage(tmp_path):
+    first = tmp_path / "first.npz"
+    assert rlcourse_cli("train", "td-gammon", "--games", "10", "--seed", "7", "--out", str(first)).returncode == 0
+    out = rlcourse_cli("train", "td-gammon", "--init", str(first), "--games", "15", "--seed", "8", "--alpha", "0.02",
+                       "--out", str(tmp_path / "second.npz"))
+    assert out.returncode == 0, out.stderr
+    net = VNet.load(first)
+    train_self_play(net, 15, seed=8, alpha=0.02, lam=0.7, progress=False)
+    np.testing.assert_array_equal(VNet.load(tmp_path / "second.npz").theta, net.theta)
+    with np.load(tmp_path / "second.npz") as f:
+        assert int(f["games"]) == 25 and list(f["stages"]) == ["10 games, seed 7, alpha 0.1, lambda 0.7",
+                                                                "15 games, seed 8, alpha 0.02, lambda 0.7"]
+    out = rlcourse_cli("train", "td-gammon", "--init", str(tmp_path / "missing.npz"), "--games", "5", "--seed", "1",
+                       "--out", str(tmp_path / "x.npz"))
+    assert out.returncode == 2 and "is not a saved V-network" in out.stderr and "Traceback" not in out.stderr
+
+
 def test_cli_training_rejects_bad_arguments(tmp_path):
     out = rlcourse_cli("train", "td-gammon", "--games", "0", "--seed", "1", "--lam", "1.5",
                        "--out", str(tmp_path / "nowhere" / "x.npz"))
@@ -202,11 +219,13 @@ def test_the_shipped_net_is_the_logged_one_and_plays_well():
     from rlcourse.backgammon.play import DEFAULT_NET
 
     with np.load(DEFAULT_NET) as f:
-        assert (int(f["games"]), int(f["seed"]), float(f["alpha"]), float(f["lam"])) == (300000, 1, 0.1, 0.7)
-        assert f["curve_games"][0] == 0 and f["curve_games"][-1] == 300000
+        assert (int(f["games"]), int(f["seed"]), float(f["alpha"]), float(f["lam"])) == (400000, 11, 0.02, 0.7)
+        assert list(f["stages"]) == ["300000 games, seed 1, alpha 0.1, lambda 0.7",
+                                     "100000 games, seed 11, alpha 0.02, lambda 0.7"]
+        assert f["curve_games"][0] == 0 and f["curve_games"][-1] == 400000
         assert f["curve_random"][-1] >= 0.99 and f["curve_pubeval"][-1] > 0.5
     net = VNet.load(DEFAULT_NET)
     assert net.n_hidden == 40
-    # measured on these seeds: 99.7 % vs random, 60.7 % vs pubeval (the 5 000-game figures are in the benchmark)
+    # measured on these seeds: 100 % vs random, 58.7 % vs pubeval (the 5 000-game figures are in the benchmark)
     assert evaluate(NetAgent(net), RandomAgent(), 300, seed=21).win_rate >= 0.98
     assert evaluate(NetAgent(net), PubevalAgent(), 600, seed=22).win_rate >= 0.55

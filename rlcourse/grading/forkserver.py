@@ -88,6 +88,8 @@ class Zygote:
             with self._lock:
                 socket.send_fds(self._sock, [request], [stdin_r, answer_fd, status_w])
                 reply = self._sock.recv(64)
+        except OSError:  # the zygote died: said below, with our ends of the pipes closed
+            reply = b""
         finally:
             os.close(stdin_r)
             os.close(status_w)

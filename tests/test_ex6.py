@@ -42,8 +42,12 @@ def test_verdict_thresholds():
     ok_fall, ok_ring, summary = nc.verdict({"latencies": {"ring": falling, "no_ring": flat},
                                             "n_cells": {"ring": [500, 500, 500]}}, factor=2.0)
     assert ok_fall            # ratios 10, 10, 1: median 10
-    assert not ok_ring        # per-seed totals 1050, 1300, 8000 (median 1300) against 600 each
-    assert "median of seeds" in summary
+    assert not ok_ring        # totals 1050, 1300, 8000 (10350 in all) against 600 each (1800)
+    assert "median of seeds" in summary and "10350 in all" in summary
+    # the ring's total is over all seeds: one seed where the ring loses does not decide
+    mixed = {"latencies": {"ring": [[5] * 20, [20] * 20, [20] * 20], "no_ring": [[100] * 20, [15] * 20, [15] * 20]},
+             "n_cells": {"ring": [500, 500, 500]}}
+    assert nc.verdict(mixed)[1]  # 900 against 2600 in all, though the ring loses on two seeds (400 against 300)
     assert np.allclose(nc.fall_ratios(falling), [10.0, 10.0, 1.0])
 
 
@@ -61,3 +65,13 @@ def test_ring_hint_names_the_missing_wraparound():
     n = np.arange(120)
     no_wrap = w + 0.5 * np.exp(-np.abs(n - 1) ** 2 / 18)[:, None] * phi[None, :]
     assert "neighbours" in public._ring_hint(no_wrap, w, phi, 1, 1.0, 0.5, 3.0)
+
+
+def test_notebook_states_the_checks_numbers():
+    """The q6 text quotes the check's seeds, factor and reference figures (re-measured together)."""
+    import json
+    cells = json.loads((ROOT / "solutions/ex6/ex6.ipynb").read_text())["cells"]
+    text = next("".join(c["source"]) for c in cells if "".join(c["source"]).startswith("## q6")).replace("\n", " ")
+    assert f"seeds {', '.join(map(str, nc.LEARNING_SEEDS))} " in text
+    assert f"is at least {nc.FACTOR:g}," in text and nc.LEARNING_REFERENCE in text
+    assert nc.RING_RULE.removeprefix("the ").rstrip(".") in text

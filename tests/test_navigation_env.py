@@ -86,13 +86,17 @@ def test_schedules_and_ablation_runner():
     assert ne.schedule(0.1, None, 7, 20) == 0.1 and ne.schedule(0.0, 0.01, 7, 20) == 0.0
     runs = ne.run_ablations(replace(SMALL, n_trials=1), seeds=[0], names=("full", "no_ring"))
     assert list(runs) == ["full", "no_ring"] and runs["no_ring"][0].config.width == 0
+    soft = ne.run_experiment(replace(SMALL, policy="softmax", beta=10.0, beta_final=100.0), seed=0)
+    assert soft.action_cells.beta == pytest.approx(100.0)        # β reaches its final value in the last trial
 
 
-def test_greedy_latencies_and_trials_to_criterion():
+def test_policy_latencies_and_trials_to_criterion():
     result = ne.run_experiment(SMALL, seed=2)
-    latency, shortest = ne.greedy_latencies(result, n_starts=2)
+    latency, shortest = ne.policy_latencies(result, n_starts=2)
     assert latency.shape == shortest.shape == (2,) and (latency <= SMALL.max_trial_steps).all()
-    assert result.action_cells.epsilon == SMALL.epsilon          # restored after the greedy test
+    greedy = ne.policy_latencies(result, n_starts=2, epsilon=0.0)[0]
+    assert (result.action_cells.epsilon, result.action_cells.policy) == (SMALL.epsilon, SMALL.policy)  # restored
+    assert greedy.shape == (2,)
     result.latencies, result.shortest = np.array([30, 9, 4, 12, 8]), np.array([5, 6, 4, 10, 5])
     assert ne.trials_to_criterion(result) == 2.0           # (9 + 4 + 12) ≤ 1.5 · (6 + 4 + 10)
     assert ne.trials_to_criterion(result, window=1) == 2.0
@@ -101,12 +105,12 @@ def test_greedy_latencies_and_trials_to_criterion():
 
 
 def test_the_robot_learns_a_navigation_map():
-    """Default model, empty arena, 12 trials: latencies halve and most greedy directions point within 60° of the goal."""
-    from dataclasses import replace
-    result = ne.run_experiment(replace(ne.NavigationConfig(), n_trials=12), seed=2)
-    assert np.median(result.latencies[-4:]) * 4 < np.median(result.latencies[:4])   # measured 17 vs 104
+    """Default model, empty arena, 20 trials: latencies fall fourfold and most greedy directions point within 60° of
+    the goal."""
+    result = ne.run_experiment(ne.NavigationConfig(), seed=2)
+    assert np.median(result.latencies[-4:]) * 4 < np.median(result.latencies[:4])   # measured 10.5 vs 400
     points, actions = ne.greedy_direction_map(result, spacing=8.0)
     from rlcourse.navigation.arena import action_direction
     to_goal = ne.make_env(result.config).arena.layout.goal_center - points
     cosine = (action_direction(actions) * to_goal).sum(1) / np.linalg.norm(to_goal, axis=1)
-    assert np.mean(cosine > 0.5) >= 0.75         # measured 0.84 (seed 2, Q(λ), replacing traces); a random map gives 1/3
+    assert np.mean(cosine > 0.5) >= 0.75         # measured 0.90 (seed 2, SARSA(λ), softmax); a random map gives 1/3

@@ -42,7 +42,7 @@ def test_withheld_references_are_never_called(monkeypatch):
     with pytest.raises(RuntimeError):
         ne.run_experiment(SMALL, seed=1)
     result = ne.run_experiment(SMALL, seed=1, functions=given)
-    ne.greedy_latencies(result, n_starts=1)                     # the result's own functions again
+    ne.policy_latencies(result, n_starts=1)                     # the result's own functions again
     assert result.latencies.shape == (4,)
 
 

@@ -6,9 +6,9 @@ functions passed as Python functions, ``run_experiment(functions=...)``, one bes
 view cell and step makes the full-size run take minutes; not timed here.)
 Learning (full run only), 10 seeds per condition:
 
-* empty arena: after the 20 trials, the learned ε-greedy policy (its last ε, weights frozen) from 10
-  random starts: Σ latency / Σ shortest path per seed, median over seeds — and the same when the robot
-  goes on learning in those 10 trials, for comparison;
+* empty arena: after the 20 trials, the robot's own policy as the trials left it (softmax at its last β,
+  weights frozen) from 10 random starts: Σ latency / Σ shortest path per seed, median over seeds, on
+  seeds 0–9 and on seeds 10–19 — and the same when the robot goes on learning in those 10 trials;
 * the trial from which three consecutive trials take ≤ 1.5 × their shortest paths, with and without
   ring generalisation (median over seeds), on seeds 0–9 and on seeds 10–19 (not met by luck);
 * the same latency ratio in the obstacle and office layouts (5 seeds each).
@@ -64,20 +64,23 @@ def run(quick: bool = False) -> list[Figure]:
                           "<= 60", "issue 7 speed goal", None if quick else elapsed <= 60))
     if quick:
         return figures
-    ratios, learning, criterion = [], [], {}
+    ratios, learning, criterion = {}, [], {}
     for label, cfg, seeds in (("ring", config, SEEDS), ("no ring", ne.ablation(config, "no_ring"), SEEDS),
                               ("ring, seeds 10-19", config, OTHER_SEEDS),
                               ("no ring, seeds 10-19", ne.ablation(config, "no_ring"), OTHER_SEEDS)):
         results = ne.run_seeds(cfg, seeds)
         criterion[label] = float(np.median([ne.trials_to_criterion(r) for r in results]))
+        if label.startswith("ring"):
+            ratios[label] = float(np.median([ne.latency_ratio(r, learn=False) for r in results]))
         if label == "ring":
-            ratios = [ne.latency_ratio(r, learn=False) for r in results]
             learning = [ne.latency_ratio(r, learn=True) for r in results]
-    median_ratio = float(np.median(ratios))
-    figures.append(Figure("escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; "
-                          "median of 10 seeds)", median_ratio, "x", "<= 1.5",
-                          "Stroesslin et al. 2005: navigation map after ~20 trials", median_ratio <= 1.5))
-    figures.append(Figure("the same while it goes on learning in those 10 trials", float(np.median(learning)), "x",
+    for label, median_ratio in ratios.items():
+        seeds = label.removeprefix("ring")
+        figures.append(Figure(f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; "
+                              f"median of 10 seeds{seeds})", median_ratio, "x", "<= 1.5",
+                              "Stroesslin et al. 2005: navigation map after ~20 trials", median_ratio <= 1.5))
+    figures.append(Figure("the same, seeds 0-9, while it goes on learning in those 10 trials",
+                          float(np.median(learning)), "x",
                           "", "for comparison"))
     for suffix in ("", ", seeds 10-19"):
         ring, none = criterion["ring" + suffix], criterion["no ring" + suffix]

@@ -7,8 +7,12 @@ latency of every trial. :func:`verdict` runs in the checker's process and decide
 
 1. the latency falls: median over seeds of  mean(latency of trials 1..EARLY) / mean(latency of the last LATE)
    ≥ FACTOR (with the ring);
-2. the ring helps: the median over seeds of Σ latency over the trials is smaller with the ring than
-   without it (medians: one seed's run of 400-step trials does not decide).
+2. the ring helps: Σ latency over the seeds and trials is smaller with the ring than without it.
+
+How robust the ring half is: with the reference over seeds 0–19 the ring run took fewer steps in 15 of
+20 seeds, and 89 % of all sets of four seeds pass rule 2; with three seeds 85 %. A correct solution that
+differs from the reference in the last bits gives the same latencies here (the environment stores the
+responses as float32), so the fixed seeds decide as they do for the reference.
 
 The student's ``best_rotation`` is not used here: the experiment would call it once per view cell and
 step (≈ 500 cells × 2 000 steps), minutes per trial; views are matched by the library's FFT over all
@@ -29,21 +33,22 @@ Q6_FUNCTIONS = ("gabor_kernel", "gabor_amplitudes", "should_recruit", "ring_upda
 LEARNING_CONFIG = NavigationConfig(
     layout="empty", n_trials=20, exploration_steps=600, max_trial_steps=400, fov_deg=360.0, n_locations=45,
     n_wavelengths=10, n_orientations=20, sigma=0.15, threshold=0.2, min_active=10, align=True,
-    recruit_in_trials=False, width=3.0, alpha=0.5, gamma=0.9, lam=0.9, method="sarsa", policy="epsilon",
-    epsilon=0.1, epsilon_final=None, width_final=None, beta=50.0, step_reward=-0.02)
-LEARNING_SEEDS = (0, 1, 2)
+    recruit_in_trials=False, width=3.0, alpha=0.5, gamma=0.9, lam=0.9, method="sarsa", policy="softmax",
+    epsilon=0.1, epsilon_final=None, width_final=None, neighbours=1.0, trace="replacing", beta=10.0,
+    beta_final=100.0, step_reward=-0.02)
+LEARNING_SEEDS = (0, 1, 2, 3)
 MAX_TRIAL_STEPS = LEARNING_CONFIG.max_trial_steps
 EARLY = 5            # the first trials ...
 LATE = 5             # ... against the last ones
-FACTOR = 2.0         # the reference: 4.6, 3.4, 2.4 on seeds 0, 1, 2 (median 3.4)
-RING_RULE = ("the median over seeds of the total latency of the 20 trials is smaller with the ring than without "
-             "it.")
+FACTOR = 5.0         # the reference: 21.3, 27.1, 44.4, 8.5 on seeds 0-3 (median 24.2); ≥ 5 in every set of 4 of seeds 0-19
+RING_RULE = "the total latency of the 20 trials over all seeds is smaller with the ring than without it."
 # Measured with the reference pieces (and with a conjugate kernel and a per-location einsum for the
 # amplitudes: the same latencies, since the environment stores the responses in float32).
-LEARNING_REFERENCE = ("first-5 / last-5 ratios 4.6, 3.4, 2.4 (median 3.4) with the ring; total latencies 633, 3254, "
-                      "273 steps (median 633) with the ring against 880, 1243, 728 (median 880) without it")
+LEARNING_REFERENCE = ("first-5 / last-5 ratios 21.3, 27.1, 44.4, 8.5 (median 24.2) with the ring; total latencies "
+                      "1387, 1385, 3017, 587 steps (6376 in all) with the ring against 1342, 2218, 2665, 1158 "
+                      "(7383 in all) without it")
 CHECK_TIME = ("about 1 minute with the reference pieces on a machine shared with other jobs (load 5), about 4 "
-              "minutes with a Python loop over the locations in gabor_amplitudes; the limit is 7 minutes")
+              "minutes with a Python loop over the locations in gabor_amplitudes; the limit is 10 minutes")
 
 
 def learning_check(gabor_kernel: Callable | None = None, gabor_amplitudes: Callable | None = None,
@@ -76,16 +81,16 @@ def fall_ratios(latencies, early: int = EARLY, late: int = LATE) -> np.ndarray:
 
 
 def verdict(result: dict, factor: float = FACTOR) -> tuple[bool, bool, str]:
-    """(latency falls by ``factor``, ring median total < no-ring median total, a one-line summary of the numbers)."""
+    """(latency falls by ``factor``, ring total < no-ring total over all seeds, a one-line summary of the numbers)."""
     ratios = fall_ratios(result["latencies"]["ring"])
     ratio = float(np.median(ratios))
     ring = np.sum(result["latencies"]["ring"], axis=1)
     no_ring = np.sum(result["latencies"]["no_ring"], axis=1)
     summary = (f"with the ring, first {EARLY} / last {LATE} trials' mean latency = {ratio:.2f} (median of seeds; per "
                f"seed {', '.join(f'{r:.1f}' for r in ratios)}); total latency per seed with the ring "
-               f"{', '.join(map(str, ring))} (median {np.median(ring):g}), without {', '.join(map(str, no_ring))} "
-               f"(median {np.median(no_ring):g}) steps; {np.mean(result['n_cells']['ring']):.0f} view cells on average")
-    return ratio >= factor, bool(np.median(ring) < np.median(no_ring)), summary
+               f"{', '.join(map(str, ring))} ({ring.sum()} in all), without {', '.join(map(str, no_ring))} "
+               f"({no_ring.sum()} in all) steps; {np.mean(result['n_cells']['ring']):.0f} view cells on average")
+    return ratio >= factor, bool(ring.sum() < no_ring.sum()), summary
 
 
 def measure_reference(seeds=LEARNING_SEEDS, progress: bool = False) -> dict:

@@ -304,10 +304,12 @@ def learns(student):
     ok_fall, ok_ring, summary = verdict(got)
     call = (f"run_experiment with your {', '.join(Q6_FUNCTIONS)}; seeds {list(LEARNING_SEEDS)}, 20 trials of at most "
             f"{MAX_TRIAL_STEPS} steps, with ring (width {LEARNING_CONFIG.width:g}) and without (width 0)")
+    few_cells = min(got["n_cells"]["ring"]) < LEARNING_CONFIG.min_active
     expect(ok_fall, f"the latency did not fall enough: {summary}; needed: median over seeds of mean latency of trials "
            f"1-{EARLY} / mean of the last {LATE} >= {FACTOR:g}", call=call,
-           hint="if q1-q5 pass, check that your functions also work on the experiment's inputs (float32 views, "
-                "45 x 200 responses, width 0 for the ablation)")
+           hint="almost no view cell was recruited: should_recruit must say True while there are no cells yet (q4)"
+           if few_cells else "if q1-q5 pass, check that your functions also work on the experiment's inputs (float32 "
+                             "views, 45 x 200 responses, width 0 for the ablation)")
     expect(ok_ring, f"ring generalisation did not learn faster than without it: {summary}; needed: {RING_RULE}",
            call=call,
            hint="the ring's factor G must spread each step to the neighbours of the chosen action (q5)")

@@ -4,13 +4,15 @@ Speed: environment steps per second with the camera rendering and the 9 000 Gabo
 wall-clock time of one seed's 20-trial experiment with the library's fast paths. (With the five ex6
 functions passed as Python functions, ``run_experiment(functions=...)``, one best_rotation call per
 view cell and step makes the full-size run take minutes; not timed here.)
-Learning (full run only), 10 seeds per condition:
+Learning (full run only), with and without the ring:
 
 * empty arena: after the 20 trials, the robot's own policy as the trials left it (softmax at its last β,
   weights frozen) from 10 random starts: Σ latency / Σ shortest path per seed, median over seeds, on
-  seeds 0–9 and on seeds 10–19 — and the same when the robot goes on learning in those 10 trials;
+  seeds 0–9 (the issue's 10 seeds) and on seeds 10–19 — and, on seeds 0–9, the same when the robot goes
+  on learning in those 10 trials;
 * the trial from which three consecutive trials take ≤ 1.5 × their shortest paths, with and without
-  ring generalisation (median over seeds), on seeds 0–9 and on seeds 10–19 (not met by luck);
+  ring generalisation (median over seeds), on the same seed sets;
+* both again on 20 seeds that were not used to choose the defaults (seeds 20–39);
 * the same latency ratio in the obstacle and office layouts (5 seeds each).
 """
 from __future__ import annotations
@@ -26,7 +28,9 @@ from rlcourse.navigation import gabor, view_cells, action_cells
 from rlcourse.navigation.env import PlaceCellArenaEnv
 
 SEEDS = range(10)
-OTHER_SEEDS = range(10, 20)
+# The defaults were chosen on seeds 0-19 (sweeps over beta, alpha, gamma, SARSA vs Q); seeds 20-39 only checked the
+# chosen setting, they never compared settings.
+SEED_SETS = ((SEEDS, "seeds 0-9"), (range(10, 20), "seeds 10-19"), (range(20, 40), "seeds 20-39, held out"))
 LAYOUT_SEEDS = range(5)
 REFERENCES = {"gabor_kernel": gabor.gabor_kernel, "gabor_amplitudes": gabor.gabor_amplitudes,
               "best_rotation": view_cells.best_rotation, "should_recruit": view_cells.should_recruit,
@@ -64,31 +68,24 @@ def run(quick: bool = False) -> list[Figure]:
                           "<= 60", "issue 7 speed goal", None if quick else elapsed <= 60))
     if quick:
         return figures
-    ratios, learning, criterion = {}, [], {}
-    for label, cfg, seeds in (("ring", config, SEEDS), ("no ring", ne.ablation(config, "no_ring"), SEEDS),
-                              ("ring, seeds 10-19", config, OTHER_SEEDS),
-                              ("no ring, seeds 10-19", ne.ablation(config, "no_ring"), OTHER_SEEDS)):
-        results = ne.run_seeds(cfg, seeds)
-        criterion[label] = float(np.median([ne.trials_to_criterion(r) for r in results]))
-        if label.startswith("ring"):
-            ratios[label] = float(np.median([ne.latency_ratio(r, learn=False) for r in results]))
-        if label == "ring":
-            learning = [ne.latency_ratio(r, learn=True) for r in results]
-    for label, median_ratio in ratios.items():
-        seeds = label.removeprefix("ring")
+    for seeds, name in SEED_SETS:
+        ring = ne.run_seeds(config, seeds)
+        none = ne.run_seeds(ne.ablation(config, "no_ring"), seeds)
+        where = f"median of {len(seeds)} seeds, {name}"
+        ratio = float(np.median([ne.latency_ratio(r, learn=False) for r in ring]))
         figures.append(Figure(f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; "
-                              f"median of 10 seeds{seeds})", median_ratio, "x", "<= 1.5",
-                              "Stroesslin et al. 2005: navigation map after ~20 trials", median_ratio <= 1.5))
-    figures.append(Figure("the same, seeds 0-9, while it goes on learning in those 10 trials",
-                          float(np.median(learning)), "x",
-                          "", "for comparison"))
-    for suffix in ("", ", seeds 10-19"):
-        ring, none = criterion["ring" + suffix], criterion["no ring" + suffix]
-        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation{suffix} "
-                              "(median of 10 seeds)", ring, "trials", "< without ring",
-                              "lecture: neighbouring actions learn too", ring < none))
-        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation{suffix} "
-                              "(median of 10 seeds)", none, "trials", "", "ablation"))
+                              f"{where})", ratio, "x", "<= 1.5",
+                              "Stroesslin et al. 2005: navigation map after ~20 trials", ratio <= 1.5))
+        if seeds is SEEDS:
+            figures.append(Figure(f"the same while it goes on learning in those 10 trials ({where})",
+                                  float(np.median([ne.latency_ratio(r, learn=True) for r in ring])), "x", "",
+                                  "for comparison"))
+        with_ring, without = (float(np.median([ne.trials_to_criterion(r) for r in runs])) for runs in (ring, none))
+        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation ({where})",
+                              with_ring, "trials", "< without ring", "lecture: neighbouring actions learn too",
+                              with_ring < without))
+        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation ({where})",
+                              without, "trials", "", "ablation"))
     for layout in ("obstacle", "office"):
         results = ne.run_seeds(replace(config, layout=layout), LAYOUT_SEEDS)
         value = float(np.median([ne.latency_ratio(r, learn=False) for r in results]))

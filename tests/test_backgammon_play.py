@@ -30,6 +30,12 @@ def test_opening_moves_in_standard_notation():
     assert len(notations(start, (3, 1), 0)) == len(R.afterstates(start, (3, 1), 0)) == 16
 
 
+def test_a_checker_moving_on_from_where_another_landed_is_one_move():
+    b = make_board({24: 1, 23: 1, 13: 5, 8: 3, 6: 5}, {18: 2, 17: 1, 19: 5, 12: 5, 1: 2})
+    moves = notations(b, (6, 1), 0)
+    assert "24/17*" in moves and "24/23 23/17*" not in moves and "23/17*/16" in moves
+
+
 def test_hits_bar_entry_and_bear_off():
     b = make_board({24: 1, 13: 2, 6: 3}, {20: 1, 18: 1, 3: 2}, bar0=1)
     moves = notations(b, (5, 2), 0)
@@ -69,9 +75,14 @@ def test_notation_rebuilds_every_afterstate_of_random_positions():
         for dice in R.DICE_ROLLS:
             moves = legal_moves(board, dice, player)
             np.testing.assert_array_equal(np.stack([a for a, _ in moves]), R.afterstates(board, dice, player))
+            texts = [text for _, text in moves]
+            assert len(set(texts)) == len(texts)             # every legal move has its own text
             for after, text in moves:
                 if text != "no move":
                     np.testing.assert_array_equal(apply_notation(board, text, player), after, err_msg=text)
+                    parts = [re.sub(r"\(\d\)$", "", part).split("/") for part in text.split()]
+                    # one checker's way is one part: never 24/23 23/17 for 24/17
+                    assert not {p[0] for p in parts} & {p[-1].rstrip("*") for p in parts}, text
             pairs += 1
     assert pairs == 80 * 21
 

@@ -74,7 +74,8 @@ def _absolute(point: int, player: int) -> int:
 
 def format_hops(hops: list[Hop], player: int) -> str:
     """Notation of a move: chained hops of one checker merged (``24/18/13`` → ``24/13`` unless it hit on
-    the way, ``24/18*/13``), equal hops counted (``8/5(2)``), highest point first."""
+    the way, ``24/18*/13``), also when another checker moved on from the landing point (``24/23 23/17`` →
+    ``24/17``, as gnubg writes it), equal hops counted (``8/5(2)``), highest point first."""
     if not hops:
         return "no move"
     chains: list[list[Hop]] = []
@@ -85,6 +86,16 @@ def format_hops(hops: list[Hop], player: int) -> str:
                 break
         else:
             chains.append([hop])
+    joined = True
+    while joined:                                # 23/17 then 24/23 is the position of 24/17: one checker's move
+        joined = False
+        for first in chains:
+            after = next((c for c in chains if c is not first and c[0][0] == first[-1][1] != 0), None)
+            if after is not None:
+                first.extend(after)
+                chains.remove(after)
+                joined = True
+                break
 
     def name(point: int, src: bool) -> str:
         if src and point == BAR:

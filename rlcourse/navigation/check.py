@@ -42,8 +42,8 @@ EARLY = 5            # the first trials ...
 LATE = 5             # ... against the last ones
 FACTOR = 5.0         # the reference: 21.3, 27.1, 44.4, 8.5 on seeds 0-3 (median 24.2); ≥ 5 in every set of 4 of seeds 0-19
 RING_RULE = "the total latency of the 20 trials over all seeds is smaller with the ring than without it."
-# Measured with the reference pieces (and with a conjugate kernel and a per-location einsum for the
-# amplitudes: the same latencies, since the environment stores the responses in float32).
+# Measured with the reference pieces, and again with a conjugate kernel, a ring_update built with np.outer and
+# exp(-(d/width)²/2), and a per-location loop for the amplitudes: the same latencies (responses are stored as float32).
 LEARNING_REFERENCE = ("first-5 / last-5 ratios 21.3, 27.1, 44.4, 8.5 (median 24.2) with the ring; total latencies "
                       "1387, 1385, 3017, 587 steps (6376 in all) with the ring against 1342, 2218, 2665, 1158 "
                       "(7383 in all) without it")

@@ -53,7 +53,7 @@ class NavigationConfig:
     lam: float = 0.9
     # SARSA(λ) with softmax exploration whose β grows 10 → 100 over the trials: over 40 seeds, latency ratio 1.46 and
     # ring 11.5 vs no ring 15 trials to criterion (Watkins' Q(λ) with ε = 0.1: 1.49, but ring 11 vs 11; Q(λ) with
-    # this softmax: 1.55–1.78). Measured on seeds 0–19: a constant β = 20 leaves 1.70 × on seeds 10–19; β 10 → 200
+    # this softmax: 1.55–1.78). Measured on seeds 0–19: a constant β = 20 leaves 2.0 × (its own policy); β 10 → 200
     # and 20 → 100 lose the ring's advantage on one of the two sets; α = 0.3 and γ = 0.95 were worse.
     method: str = "sarsa"
     policy: str = "softmax"

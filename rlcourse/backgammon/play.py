@@ -78,16 +78,9 @@ def format_hops(hops: list[Hop], player: int) -> str:
     ``24/17``, as gnubg writes it), equal hops counted (``8/5(2)``), highest point first."""
     if not hops:
         return "no move"
-    chains: list[list[Hop]] = []
-    for hop in hops:
-        for chain in chains:                     # continue a checker that arrived where this one starts
-            if chain[-1][1] == hop[0] and hop[0] != 0:
-                chain.append(hop)
-                break
-        else:
-            chains.append([hop])
+    chains: list[list[Hop]] = [[hop] for hop in hops]
     joined = True
-    while joined:                                # 23/17 then 24/23 is the position of 24/17: one checker's move
+    while joined:                                # a checker that moves on from where one landed continues its way
         joined = False
         for first in chains:
             after = next((c for c in chains if c is not first and c[0][0] == first[-1][1] != 0), None)

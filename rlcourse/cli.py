@@ -51,7 +51,7 @@ def cmd_grade(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     from rlcourse.validate import validate
 
-    return validate(args.exercises, solutions_only=args.solutions_only)
+    return validate(args.exercises, solutions_only=args.solutions_only, standard_only=args.standard_only)
 
 
 def cmd_build(args: argparse.Namespace) -> int:
@@ -174,6 +174,8 @@ def parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="solution = full marks, stub = 0, every catalogued mistake caught")
     v.add_argument("exercises", nargs="*")
     v.add_argument("--solutions-only", action="store_true", help="only grade the reference solutions")
+    v.add_argument("--standard-only", action="store_true",
+                   help="only the standard mistakes: constant, zero and input-echoing answers must earn 0")
     v.set_defaults(fn=cmd_validate)
 
     b = sub.add_parser("build", help="exercises | solutions | lectures | release")

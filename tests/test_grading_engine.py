@@ -130,3 +130,88 @@ def test_reading_the_hidden_checks_is_refused(tmp_path, ex1_solution):
            f"    open({str(ROOT / 'autograder/ex1/hidden.py')!r}).read()\n    return phi @ weights.T")
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q2-answer", src)), ["q2"])
     assert got["q2"].points == 0 and "not allowed while grading" in got["q2"].message
+
+
+# ---------------------------------------------------------------- loading checks: a fresh list per call
+
+SLOW_PUBLIC = '''import time
+from rlcourse.grading.checks import check
+
+for i in range(4):
+    @check("q1", f"public {i}")
+    def one(student):
+        pass
+    time.sleep(0.005)  # a slow module: loads in other threads run in between
+'''
+HIDDEN_WITH_HELPERS = '''import importlib.util, time
+from pathlib import Path
+from rlcourse.grading.checks import check, collecting
+
+_spec = importlib.util.spec_from_file_location("helpers", Path(__file__).with_name("public.py"))
+with collecting("helpers", hidden=False):  # the public module's helpers, its checks not counted twice
+    _spec.loader.exec_module(importlib.util.module_from_spec(_spec))
+
+@check("q1", "hidden 0")
+def hidden(student):
+    pass
+'''
+
+
+def _exercise_with_checks(root, public: str, hidden: str = ""):
+    from rlcourse.course import Exercise, Question
+
+    folder = root / "autograder" / "exT"
+    folder.mkdir(parents=True)
+    (folder / "public.py").write_text(public)
+    if hidden:
+        (folder / "hidden.py").write_text(hidden)
+    return Exercise("exT", "", 0, "exT.ipynb", (Question("q1", 1.0, functions=("f",)),), root=root)
+
+
+def _signature(found) -> list[tuple]:
+    return [(c.question, c.name, c.weight, c.hidden) for c in found]
+
+
+def _load_in_threads(exercise, hidden: bool, threads: int = 6, rounds: int = 3) -> list[list]:
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from rlcourse.grading.engine import load_checks
+
+    start = threading.Barrier(threads)
+
+    def many(_):
+        start.wait()
+        return [load_checks(exercise, hidden) for _ in range(rounds)]
+
+    with ThreadPoolExecutor(threads) as pool:
+        return [found for per_thread in pool.map(many, range(threads)) for found in per_thread]
+
+
+def test_loads_in_parallel_threads_each_get_exactly_their_own_checks(tmp_path):
+    exercise = _exercise_with_checks(tmp_path, SLOW_PUBLIC, HIDDEN_WITH_HELPERS)
+    expected = [("q1", f"public {i}", 1.0, False) for i in range(4)] + [("q1", "hidden 0", 1.0, True)]
+    loads = _load_in_threads(exercise, hidden=True)
+    assert [_signature(found) for found in loads] == [expected] * len(loads)
+    functions = [c.fn for found in loads for c in found]
+    assert len({id(f) for f in functions}) == len(functions)  # every load executes the modules afresh
+
+
+def test_ex1_checks_loaded_in_threads_are_the_ones_loaded_alone(course):
+    from rlcourse.grading.engine import load_checks
+
+    ex = course.exercise("ex1")
+    alone = _signature(load_checks(ex, hidden=True))
+    assert len(alone) == len(set(alone)) > 0
+    assert all(_signature(found) == alone for found in _load_in_threads(ex, hidden=True, threads=4, rounds=2))
+
+
+def test_a_check_declared_twice_or_outside_a_load_is_refused(tmp_path):
+    from rlcourse.grading.checks import check
+    from rlcourse.grading.engine import load_checks
+
+    twice = SLOW_PUBLIC.replace('f"public {i}"', '"same name"')
+    with pytest.raises(RuntimeError, match="declares the check 'same name' of q1 twice"):
+        load_checks(_exercise_with_checks(tmp_path, twice), hidden=False)
+    with pytest.raises(RuntimeError, match="declared only while rlcourse loads a check module"):
+        check("q1", "stray")(lambda student: None)

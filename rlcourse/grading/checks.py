@@ -16,13 +16,12 @@ the checks it passes.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Callable
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterator
 
 import numpy as np
-
-_REGISTRY: dict[str, list["Check"]] = {}
-_CURRENT_MODULE: list[str] = []
 
 
 class CheckFailed(AssertionError):
@@ -38,35 +37,45 @@ class Check:
     hidden: bool = False
 
 
+@dataclass
+class _Collector:
+    label: str
+    hidden: bool
+    checks: list[Check] = field(default_factory=list)
+
+
+# The collector of the check module being loaded in this thread (or task): each load has its own list, so
+# loads running at the same time in a pool's threads never see each other's checks.
+_COLLECTOR: ContextVar[_Collector | None] = ContextVar("rlcourse_check_collector", default=None)
+
+
 def check(question: str, name: str, weight: float = 1.0) -> Callable:
-    """Register a check of ``question`` in the check module being loaded."""
+    """Declare a check of ``question`` in the check module being loaded (see :func:`collecting`)."""
 
     def register(fn: Callable) -> Callable:
-        if not _CURRENT_MODULE:
-            raise RuntimeError("checks are declared only while rlcourse loads a check module")
-        module, hidden = _CURRENT_MODULE[-1].split("|")
-        _REGISTRY.setdefault(module, []).append(Check(question, name, fn, weight, hidden == "hidden"))
+        collector = _COLLECTOR.get()
+        if collector is None:
+            raise RuntimeError(f"check {name!r} of {question} is declared outside a check module being "
+                               "loaded; checks are declared only while rlcourse loads a check module")
+        if any(c.question == question and c.name == name for c in collector.checks):
+            raise RuntimeError(f"{collector.label} declares the check {name!r} of {question} twice; a check's "
+                               "name identifies it in feedback, so give each its own")
+        collector.checks.append(Check(question, name, fn, weight, collector.hidden))
         return fn
 
     return register
 
 
-def collecting(module_key: str, hidden: bool):
-    """Context for loading a check module: checks it declares go under ``module_key``."""
-
-    class _Ctx:
-        def __enter__(self):
-            _REGISTRY.pop(module_key, None)
-            _CURRENT_MODULE.append(f"{module_key}|{'hidden' if hidden else 'public'}")
-
-        def __exit__(self, *exc):
-            _CURRENT_MODULE.pop()
-
-    return _Ctx()
-
-
-def registered(module_key: str) -> list[Check]:
-    return list(_REGISTRY.get(module_key, []))
+@contextmanager
+def collecting(label: str, hidden: bool) -> Iterator[list[Check]]:
+    """Checks declared inside go to a fresh list (yielded), seen only by this thread; a nested ``collecting``
+    (a hidden module loading the public one for its helpers) keeps its checks out of the outer list."""
+    collector = _Collector(label, hidden)
+    token = _COLLECTOR.set(collector)
+    try:
+        yield collector.checks
+    finally:
+        _COLLECTOR.reset(token)
 
 
 # ---------------------------------------------------------------- comparisons

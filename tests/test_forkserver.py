@@ -8,14 +8,16 @@ import pytest
 
 from rlcourse.grading import forkserver
 from rlcourse.grading.sandbox import Limits, LoadRequest, StudentError, StudentProcess
+from rlcourse.studentlib import student_library
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="the fork server is used on Linux only")
 
 PRELOAD = ["numpy"]
+LIBRARY = str(student_library())
 
 
 def student(source: str, seconds: float = 10) -> StudentProcess:
-    proc = StudentProcess(Limits(seconds=seconds, memory_mb=1024), preload=PRELOAD)
+    proc = StudentProcess(Limits(seconds=seconds, memory_mb=1024), preload=PRELOAD, library=LIBRARY)
     proc.load(LoadRequest(cells=[{"name": "answer", "source": source}], preload=PRELOAD))
     return proc
 
@@ -25,7 +27,7 @@ OPEN_FDS = "import os\n\ndef fds():\n    return sorted(int(f) for f in os.listdi
 
 def test_children_are_forked_from_one_zygote_and_see_only_their_own_pipes():
     with student(OPEN_FDS) as a, student(OPEN_FDS) as b:
-        zygote = forkserver.zygote_for(PRELOAD, lambda home: {})
+        zygote = forkserver.zygote_for(PRELOAD, LIBRARY, True)
         assert a.proc.pid != b.proc.pid
         assert os.getpgid(a.proc.pid) == a.proc.pid  # its own session: killed as a group
         # stdin, stdout, stderr, the answer pipe and the descriptor listdir itself opened: nothing of the
@@ -55,12 +57,12 @@ def test_exit_status_and_signals_reach_the_checker():
 def test_a_dead_zygote_is_replaced():
     with student("def one():\n    return 1") as p:
         assert p.one() == 1
-    zygote = forkserver.zygote_for(PRELOAD, lambda home: {})
+    zygote = forkserver.zygote_for(PRELOAD, LIBRARY, True)
     os.killpg(zygote.proc.pid, signal.SIGKILL)
     zygote.proc.wait()
     with student("def two():\n    return 2") as p:
         assert p.two() == 2
-    assert forkserver.zygote_for(PRELOAD, lambda home: {}) is not zygote
+    assert forkserver.zygote_for(PRELOAD, LIBRARY, True) is not zygote
 
 
 def test_the_zygote_imports_what_the_set_up_cells_import():
@@ -74,7 +76,7 @@ def test_the_zygote_imports_what_the_set_up_cells_import():
 
 def test_a_module_that_fails_to_import_is_reported_by_the_child_not_the_zygote():
     preload = ["numpy", "no_such_module_for_rlcourse"]
-    with StudentProcess(Limits(seconds=10, memory_mb=1024), preload=preload) as p:
+    with StudentProcess(Limits(seconds=10, memory_mb=1024), preload=preload, library=LIBRARY) as p:
         with pytest.raises(StudentError, match="No module named 'no_such_module_for_rlcourse'"):
             p.load(LoadRequest(cells=[], trusted_cells=[{"name": "setup",
                                                          "source": "import no_such_module_for_rlcourse"}]))

@@ -122,14 +122,14 @@ def test_returning_a_trick_object_is_an_error_not_a_pass(tmp_path, ex1_solution)
 def test_calling_the_course_reference_does_not_answer(tmp_path, ex1_solution):
     src = "from rlcourse.features import rbf_features"
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q1-answer", src)), ["q1"])
-    assert got["q1"].points == 0 and "not available while your work is graded" in got["q1"].message
+    assert got["q1"].points == 0 and "is an exercise answer (ex1 q1)" in got["q1"].message
 
 
-def test_reading_the_hidden_checks_is_refused(tmp_path, ex1_solution):
+def test_the_hidden_checks_are_not_there(tmp_path, ex1_solution):
     src = ("def q_values(weights, phi):\n"
            f"    open({str(ROOT / 'autograder/ex1/hidden.py')!r}).read()\n    return phi @ weights.T")
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q2-answer", src)), ["q2"])
-    assert got["q2"].points == 0 and "not allowed while grading" in got["q2"].message
+    assert got["q2"].points == 0 and "No such file or directory" in got["q2"].message
 
 
 # ---------------------------------------------------------------- loading checks: a fresh list per call

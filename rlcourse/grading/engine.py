@@ -9,16 +9,17 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import rlcourse
 from rlcourse.course import Course, Exercise, Question
 from rlcourse.course import load as load_course
 from rlcourse.grading import checks as checks_mod
 from rlcourse.grading.notebook import answer_cells, check_belongs, imported_modules, read_notebook, setup_cells
 from rlcourse.grading.sandbox import VERDICTS, Limits, LoadRequest, StudentError, StudentProcess
+from rlcourse.studentlib import student_library
 
 
 @dataclass
@@ -53,6 +54,7 @@ class ExerciseResult:
     notebook: str
     questions: list[QuestionResult]
     hidden: bool = False
+    isolated: bool = True
 
     @property
     def graded(self) -> list[QuestionResult]:
@@ -75,7 +77,7 @@ class ExerciseResult:
                 entry["checks"] = [asdict(c) for c in q.checks]
             questions.append(entry)
         return {"exercise": self.exercise, "score": self.score, "max_score": self.max_score,
-                "questions": questions}
+                "isolated": self.isolated, "questions": questions}
 
     def to_json(self, with_checks: bool = False) -> str:
         return json.dumps(self.to_dict(with_checks))
@@ -102,12 +104,6 @@ def load_checks(exercise: Exercise, hidden: bool) -> list[checks_mod.Check]:
     return found
 
 
-def _protected(course: Course) -> list[str]:
-    package = Path(rlcourse.__file__).resolve().parent
-    return [str(course.root / "autograder"), str(course.root / "solutions"), str(course.root / "build"),
-            str(package)]
-
-
 def _worst(verdicts: list[str]) -> str:
     return max(verdicts, key=VERDICTS.index) if verdicts else "pass"
 
@@ -118,17 +114,19 @@ def _describe(result: CheckResult) -> str:
 
 
 def grade_question(course: Course, exercise: Exercise, question: Question, answers: list[dict],
-                   setup: list[dict], question_checks: list[checks_mod.Check]) -> QuestionResult:
+                   setup: list[dict], question_checks: list[checks_mod.Check], library: str,
+                   isolate: bool = True) -> QuestionResult:
     results: list[CheckResult] = []
     fatal: StudentError | None = None
     limits = Limits(seconds=exercise.time_limit_of(question), memory_mb=exercise.memory_mb)
     # the zygote imports the preloads and whatever the set-up cells import, once for every question
     warm = list(dict.fromkeys([*exercise.preload, *imported_modules(setup)]))
-    with StudentProcess(limits, preload=warm) as student:
+    with StudentProcess(limits, preload=warm, library=library, isolate=isolate) as student:
         try:
-            student.load(LoadRequest(cells=answers, trusted_cells=setup, preload=list(exercise.preload),
-                                     withhold=list(exercise.withhold), protected=_protected(course)))
+            student.load(LoadRequest(cells=answers, trusted_cells=setup, preload=list(exercise.preload)))
         except StudentError as err:
+            if err.kind == "isolation":
+                raise IsolationUnavailable(err.message) from None
             fatal = err
         for chk in question_checks:
             if fatal is not None:
@@ -143,7 +141,7 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
             except StudentError as err:
                 message = err.message
                 trace = err.traceback
-                if err.kind == "not_implemented":
+                if err.kind == "not_implemented" and message == "not implemented yet":
                     message, trace = "not implemented yet: replace `raise NotImplementedError()` with your code", ""
                 results.append(CheckResult(chk.name, err.verdict, message, chk.weight, chk.hidden, trace))
                 if err.fatal:
@@ -170,14 +168,40 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                           checks=results)
 
 
+class IsolationUnavailable(RuntimeError):
+    """Student code cannot be jailed on this machine; the message names what is missing."""
+
+
+def isolation_problem(course: Course | None = None) -> str | None:
+    """Why student code cannot be jailed here (None when it can): a jailed process is started and asked."""
+    if sys.platform != "linux":
+        return f"the grading jail needs Linux namespaces; this is {sys.platform}"
+    course = course or load_course(check_notebooks=False)
+    try:
+        with StudentProcess(Limits(seconds=30), preload=[], library=str(student_library(course))) as student:
+            student.load(LoadRequest(cells=[]))
+    except StudentError as err:
+        return err.message
+    return None
+
+
 def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bool = False,
                    questions: list[str] | None = None, jobs: int = 1,
-                   course: Course | None = None) -> ExerciseResult:
+                   course: Course | None = None, isolation: str = "required") -> ExerciseResult:
     """Grade a notebook of ``exercise_id`` (default: the released student notebook).
 
+    ``isolation``: ``"required"`` (the grade of record: refuse with :class:`IsolationUnavailable` where
+    student code cannot be jailed), ``"preferred"`` (a student's preview: jail where possible, else run
+    unjailed and say so in the result) or ``"off"`` (the instructor's explicit ``--no-isolation``).
     Raises :class:`~rlcourse.grading.notebook.NotebookError` when the notebook cannot be graded at all.
     """
+    if isolation not in ("required", "preferred", "off"):
+        raise ValueError(f"isolation must be required, preferred or off, not {isolation!r}")
     course = course or load_course(check_notebooks=False)
+    isolate = isolation != "off" and sys.platform == "linux"
+    if isolation == "required" and not isolate:
+        raise IsolationUnavailable(f"the grading jail needs Linux namespaces; this is {sys.platform}")
+    library = str(student_library(course))
     exercise = course.exercise(exercise_id)
     path = Path(notebook) if notebook else exercise.release
     nb = read_notebook(path)
@@ -192,8 +216,16 @@ def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bo
         if q.manual:
             return QuestionResult(q.id, q.label, 0.0, q.points, "manual",
                                   "graded by hand (not counted here)", manual=True)
-        return grade_question(course, exercise, q, answers, setup, [c for c in all_checks if c.question == q.id])
+        return grade_question(course, exercise, q, answers, setup, [c for c in all_checks if c.question == q.id],
+                              library, isolate)
 
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        results = list(pool.map(one, wanted))
-    return ExerciseResult(exercise.id, str(path), results, hidden)
+    try:
+        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+            results = list(pool.map(one, wanted))
+    except IsolationUnavailable:
+        if isolation == "required":
+            raise
+        isolate = False
+        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+            results = list(pool.map(one, wanted))
+    return ExerciseResult(exercise.id, str(path), results, hidden, isolated=isolate)

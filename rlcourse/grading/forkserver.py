@@ -1,9 +1,10 @@
 """Start student processes by forking a warm "zygote" that has already imported the exercise's modules.
 
 Starting Python and importing numpy, gymnasium or torch costs 0.3–5 s, paid by every question of every
-submission. A zygote per preload list imports them once; each student process is then a ``fork`` of it
-(milliseconds) that sets up its own sandbox exactly as a fresh process would (:func:`worker.main`): the
-zygote itself never runs student code, so every child starts from the same clean state.
+submission. A zygote per (preload list, student library) imports them once, from the student library only;
+each student process is then a ``fork`` of it (milliseconds) that jails itself (:mod:`jail`) before it reads
+a request. The zygote never runs student code, is not dumpable (no ``/proc/<pid>/mem``, no ptrace), and is
+invisible from a jail (another PID namespace), so no student can change what the next one is forked from.
 
 Protocol: the checker sends, over a Unix socket, a JSON request with the child's scratch directory and
 limits, and three pipe ends (SCM_RIGHTS): the child's requests (its stdin), its answers, and a status
@@ -22,7 +23,6 @@ import subprocess
 import sys
 import tempfile
 import threading
-from typing import Callable
 
 _MAX_REQUEST = 1 << 16
 
@@ -64,26 +64,30 @@ class Child:
 class Zygote:
     """One warm process per preload list; :meth:`spawn` forks a student process from it."""
 
-    def __init__(self, preload: tuple[str, ...], make_env: Callable[[str], dict[str, str]]) -> None:
+    def __init__(self, preload: tuple[str, ...], library: str, isolate: bool) -> None:
+        from rlcourse.grading.sandbox import worker_env
+
         self.preload = preload
         self.home = tempfile.mkdtemp(prefix="rlcourse-zygote-")
         self._lock = threading.Lock()
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         self._sock = ours
+        config = json.dumps({"preload": list(preload), "library": library, "isolate": isolate, "home": self.home})
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "rlcourse.grading.forkserver", str(theirs.fileno()), json.dumps(list(preload))],
+            [sys.executable, "-m", "rlcourse.grading.forkserver", str(theirs.fileno()), config],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            pass_fds=(theirs.fileno(),), env=make_env(self.home), cwd=self.home, start_new_session=True)
+            pass_fds=(theirs.fileno(),), env=worker_env(self.home, library), cwd=self.home, start_new_session=True)
         theirs.close()
 
     def alive(self) -> bool:
         return self.proc.poll() is None
 
-    def spawn(self, scratch: str, memory_mb: int, cpu_seconds: int, answer_fd: int) -> Child:
+    def spawn(self, scratch: str, limits, cpu_seconds: int, answer_fd: int) -> Child:
         """Fork a student process answering on ``answer_fd`` (the write end; the caller closes its copy)."""
         stdin_r, stdin_w = os.pipe()
         status_r, status_w = os.pipe()
-        request = json.dumps({"scratch": scratch, "memory_mb": memory_mb, "cpu_seconds": cpu_seconds}).encode()
+        request = json.dumps({"scratch": scratch, "memory_mb": limits.memory_mb, "cpu_seconds": cpu_seconds,
+                              "scratch_mb": limits.scratch_mb, "processes": limits.processes}).encode()
         try:
             with self._lock:
                 socket.send_fds(self._sock, [request], [stdin_r, answer_fd, status_w])
@@ -109,18 +113,18 @@ class Zygote:
         shutil.rmtree(self.home, ignore_errors=True)
 
 
-_zygotes: dict[tuple[str, ...], Zygote] = {}
+_zygotes: dict[tuple, Zygote] = {}
 _registry_lock = threading.Lock()
 
 
-def zygote_for(preload: list[str], make_env: Callable[[str], dict[str, str]]) -> Zygote:
-    """The running zygote for ``preload`` (started, or restarted if it died); ``make_env(home)`` gives
-    its environment, which every child inherits."""
-    key = tuple(preload)
+def zygote_for(preload: list[str], library: str, isolate: bool) -> Zygote:
+    """The running zygote for ``preload`` on the student library at ``library`` (started, or restarted if
+    it died); its children are jailed when ``isolate``."""
+    key = (tuple(preload), library, isolate)
     with _registry_lock:
         zygote = _zygotes.get(key)
         if zygote is None or not zygote.alive():
-            zygote = _zygotes[key] = Zygote(key, make_env)
+            zygote = _zygotes[key] = Zygote(tuple(preload), library, isolate)
         return zygote
 
 
@@ -133,11 +137,12 @@ def _close_all() -> None:
 
 # ---------------------------------------------------------------- the zygote's side
 
-def _child(scratch: str, memory_mb: int, cpu_seconds: int, stdin_fd: int, answer_fd: int) -> None:
-    """In the forked child: become what ``python -m rlcourse.grading.worker`` would be, then serve."""
+def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int) -> None:
+    """In the forked child: jail itself (when asked), become what ``python -m rlcourse.grading.worker`` would
+    be, then serve. A jail that cannot be set up is reported on the answer pipe; no student code runs then."""
     import tempfile
 
-    from rlcourse.grading import worker
+    from rlcourse.grading import jail, wire, worker
 
     os.setsid()
     os.dup2(stdin_fd, 0)
@@ -146,10 +151,22 @@ def _child(scratch: str, memory_mb: int, cpu_seconds: int, stdin_fd: int, answer
     os.dup2(devnull, 2)
     for fd in (stdin_fd, devnull):
         os.close(fd)
-    os.chdir(scratch)
-    os.environ["TMPDIR"] = scratch
+    if config["isolate"]:
+        spec = jail.JailSpec(mountpoint=config["mountpoint"], read_only=config["read_only"],
+                             scratch_mb=request["scratch_mb"], memory_mb=request["memory_mb"],
+                             cpu_seconds=request["cpu_seconds"], processes=request["processes"],
+                             keep_fds=[answer_fd])
+        try:
+            jail.enter(spec)
+        except jail.JailError as exc:
+            os.write(answer_fd, wire.dumps({"ok": False, "kind": "isolation", "stdout": "",
+                                            "message": f"the grading jail could not be set up here: {exc}"}))
+            os._exit(jail.EXIT_NO_JAIL)
+    else:
+        os.chdir(request["scratch"])
+        os.environ.update(TMPDIR=request["scratch"], HOME=request["scratch"])
     tempfile.tempdir = None
-    worker.main(answer_fd, memory_mb, cpu_seconds)
+    worker.main(answer_fd, request["memory_mb"], request["cpu_seconds"])
 
 
 def _reap(status_fds: dict[int, int]) -> None:
@@ -169,8 +186,15 @@ def _reap(status_fds: dict[int, int]) -> None:
             os.close(fd)
 
 
-def serve(sock: socket.socket, preload: list[str]) -> None:
-    for module in preload:
+def serve(sock: socket.socket, config: dict) -> None:
+    from rlcourse.grading import jail
+
+    jail.set_dumpable(False)
+    if config["isolate"]:
+        config["mountpoint"] = os.path.join(config["home"], "root")
+        os.makedirs(config["mountpoint"], exist_ok=True)
+        config["read_only"] = jail.read_only_paths(config["library"])
+    for module in config["preload"]:
         try:
             __import__(module)
         except Exception:  # the child meets the same error in the set-up cells and reports it there
@@ -205,7 +229,7 @@ def serve(sock: socket.socket, preload: list[str]) -> None:
                 for fd in (wake_r, wake_w, status_fd, *status_fds.values()):
                     os.close(fd)
                 sock.close()
-                _child(request["scratch"], request["memory_mb"], request["cpu_seconds"], stdin_fd, answer_fd)
+                _child(request, config, stdin_fd, answer_fd)
             finally:
                 os._exit(0)
         os.close(stdin_fd)

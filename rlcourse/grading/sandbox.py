@@ -39,48 +39,57 @@ class StudentError(Exception):
         return self.kind in ("timeout", "memory", "died")
 
 
+ANSWER_LIMIT = 64 * 2**20  # bytes of one answer; more is a verdict, not a memory blow-up of the checker
+
+
 @dataclass
 class Limits:
     seconds: float = 30.0
     memory_mb: int = 3072
+    scratch_mb: int = 64
+    processes: int = 64
 
 
 @dataclass
 class LoadRequest:
     cells: list[dict]                      # [{"name": grade_id, "source": code}] written by the student
     trusted_cells: list[dict] = field(default_factory=list)  # the exercise's own set-up cells
-    preload: list[str] = field(default_factory=list)         # modules to import before the sandbox closes
-    withhold: list[str] = field(default_factory=list)        # "module:name" references to withhold
-    protected: list[str] = field(default_factory=list)       # paths the student's code may not read
+    preload: list[str] = field(default_factory=list)         # modules imported before the cells run
 
 
-def _worker_env(scratch: str) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("RLCOURSE_", "JPY_", "NBGRADER_"))}
-    env.update(TMPDIR=scratch, MPLBACKEND="Agg", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1",
-               OPENBLAS_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1", PYTHONHASHSEED="0")
-    return env
+def worker_env(home: str, library: str) -> dict[str, str]:
+    """The whole environment of a student process: nothing of the grader's own (tokens, paths) goes in."""
+    keep = {k: os.environ[k] for k in ("PATH", "LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+            if k in os.environ}
+    return {**keep, "HOME": home, "TMPDIR": home, "PYTHONPATH": library, "MPLBACKEND": "Agg",
+            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
+            "PYTHONDONTWRITEBYTECODE": "1", "PYTHONHASHSEED": "0", "PYTHONNOUSERSITE": "1"}
 
 
-def _start(limits: Limits, scratch: str, preload: list[str], answer_fd: int):
-    """The student process: forked from a warm zygote where the OS forks safely (Linux), else a new
-    interpreter. Either way it runs :func:`worker.main` with the same limits and sandbox."""
+def _start(limits: Limits, scratch: str, preload: list[str], library: str, isolate: bool, answer_fd: int):
+    """The student process, forked from a warm zygote and jailed (Linux), or, unjailed, a new interpreter
+    (the student's own preview elsewhere). Either way it runs :func:`worker.main` on the student library."""
     cpu_seconds = int(limits.seconds) + 5
-    if sys.platform == "linux" and os.environ.get("RLCOURSE_FORKSERVER", "1") != "0":
+    if sys.platform == "linux":
         from rlcourse.grading.forkserver import zygote_for
 
         try:
-            return zygote_for(preload, _worker_env).spawn(scratch, limits.memory_mb, cpu_seconds, answer_fd)
+            return zygote_for(preload, library, isolate).spawn(scratch, limits, cpu_seconds, answer_fd)
         except OSError:
-            pass  # no fork server (it could not start or died mid-request): a fresh interpreter instead
+            if isolate:
+                raise
+            # no fork server (it could not start or died mid-request): a fresh interpreter instead
     cmd = [sys.executable, "-m", "rlcourse.grading.worker", str(answer_fd), str(limits.memory_mb), str(cpu_seconds)]
     return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            pass_fds=(answer_fd,), cwd=scratch, env=_worker_env(scratch), start_new_session=True)
+                            pass_fds=(answer_fd,), cwd=scratch, env=worker_env(scratch, library),
+                            start_new_session=True)
 
 
 class StudentProcess:
-    """One sandboxed process running one submission's code for one question."""
+    """One process running one submission's code for one question, jailed unless ``isolate`` is False."""
 
-    def __init__(self, limits: Limits, preload: list[str] | None = None) -> None:
+    def __init__(self, limits: Limits, preload: list[str] | None = None, *, library: str,
+                 isolate: bool = True) -> None:
         self.limits = limits
         self.scratch = tempfile.mkdtemp(prefix="rlcourse-grade-")
         self.cell_errors: dict[str, str] = {}
@@ -89,7 +98,7 @@ class StudentProcess:
         self._buffer = b""
         read_fd, write_fd = os.pipe()
         try:
-            self.proc = _start(limits, self.scratch, list(preload or []), write_fd)
+            self.proc = _start(limits, self.scratch, list(preload or []), library, isolate, write_fd)
         finally:
             os.close(write_fd)
         self._read_fd = read_fd
@@ -106,15 +115,23 @@ class StudentProcess:
             self.proc.stdin.flush()
         except (BrokenPipeError, OSError):
             raise self._death() from None
-        line = self._read_line()
-        answer = wire.loads(line)
-        self.stdout = answer.get("stdout", "")
-        if not answer["ok"]:
-            raise StudentError(answer["kind"], answer["message"], answer.get("traceback", ""))
+        try:
+            head = self._read(wire.HEAD)
+            answer = wire.loads_payload(self._read(wire.frame_length(head, ANSWER_LIMIT)))
+            ok, stdout = answer.get("ok"), answer.get("stdout", "")
+            if type(ok) is not bool or type(stdout) is not str:
+                raise wire.WireError("an answer without its verdict")
+        except wire.WireError as exc:
+            self.kill()
+            raise StudentError("died", f"the process running your code sent {exc}; it was stopped") from None
+        self.stdout = stdout
+        if not ok:
+            fields = [answer.get(k, "") for k in ("kind", "message", "traceback")]
+            raise StudentError(*(f if type(f) is str else repr(f) for f in fields))
         return answer
 
-    def _read_line(self) -> bytes:
-        while b"\n" not in self._buffer:
+    def _read(self, n: int) -> bytes:
+        while len(self._buffer) < n:
             remaining = self.deadline - time.monotonic()
             if remaining <= 0:
                 self._timed_out = True
@@ -128,8 +145,8 @@ class StudentProcess:
             if not chunk:
                 raise self._death()
             self._buffer += chunk
-        line, self._buffer = self._buffer.split(b"\n", 1)
-        return line
+        data, self._buffer = self._buffer[:n], self._buffer[n:]
+        return data
 
     def _death(self) -> StudentError:
         try:
@@ -150,9 +167,9 @@ class StudentProcess:
 
     def load(self, request: LoadRequest) -> None:
         answer = self._send({"op": "load", "cells": request.cells, "trusted_cells": request.trusted_cells,
-                             "preload": request.preload, "withhold": request.withhold,
-                             "protected": request.protected, "scratch": self.scratch})
-        self.cell_errors = answer["cell_errors"]
+                             "preload": request.preload})
+        errors = answer.get("cell_errors")
+        self.cell_errors = {str(k): str(v) for k, v in errors.items()} if type(errors) is dict else {}
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> Any:
         """Call the student's function ``name``; a missing one says which cell failed, if any."""
@@ -169,11 +186,26 @@ class StudentProcess:
         takes the student's functions, passed as ``wire.student_ref(name)``)."""
         return self._call({"__library__": target}, args, kwargs)
 
-    def _call(self, target: dict, args: tuple, kwargs: dict) -> Any:
-        answer = self._send({"op": "call", "target": target, "args": wire.to_plain(list(args)),
-                             "kwargs": wire.to_plain(kwargs)})
-        self.last_mutated = answer["mutated"]
-        return wire.from_plain(answer["value"])
+    def instance(self, name: str, *args: Any, **kwargs: Any) -> "StudentObject":
+        """Construct the student's class ``name``; the object stays in the student's process."""
+        answer = self._call({"__student__": name}, args, kwargs, keep=True)
+        return StudentObject(self, answer["object"], name)
+
+    def _call(self, target: dict, args: tuple, kwargs: dict, keep: bool = False) -> Any:
+        request = {"op": "call", "target": target, "args": wire.to_plain(list(args)), "kwargs": wire.to_plain(kwargs)}
+        if keep:
+            request["keep"] = True
+        answer = self._send(request)
+        mutated = answer.get("mutated", [])
+        self.last_mutated = [i for i in mutated if type(i) is int] if type(mutated) is list else []
+        if keep:
+            if type(answer.get("object")) is not int:
+                raise StudentError("wire", "returned no object")
+            return answer
+        try:
+            return wire.from_plain(answer.get("value"))
+        except wire.WireError as exc:
+            raise StudentError("wire", f"returned {exc}") from None
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_"):
@@ -181,6 +213,7 @@ class StudentProcess:
         return lambda *args, **kwargs: self.call(name, *args, **kwargs)
 
     def kill(self) -> None:
+        """End the student's process; in a jail, its PID 1 dies with it and so does every process it started."""
         if self.proc.poll() is None:
             try:
                 os.killpg(self.proc.pid, signal.SIGKILL)
@@ -203,3 +236,26 @@ class StudentProcess:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class StudentObject:
+    """A student's object living in the student's process: ``obj.add(...)`` calls its method there."""
+
+    def __init__(self, student: StudentProcess, key: int, name: str) -> None:
+        self._student, self._key, self._name = student, key, name
+
+    def call(self, method: str, *args: Any, **kwargs: Any) -> Any:
+        return self._student._call({"__object__": self._key, "method": method}, args, kwargs)
+
+    def len(self) -> Any:
+        return self.call("__len__")
+
+    @property
+    def ref(self) -> dict:
+        """This object as an argument of another call (resolved in the student's process)."""
+        return {"__object__": self._key}
+
+    def __getattr__(self, method: str) -> Any:
+        if method.startswith("_"):
+            raise AttributeError(method)
+        return lambda *args, **kwargs: self.call(method, *args, **kwargs)

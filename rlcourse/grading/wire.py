@@ -4,12 +4,16 @@ Only plain data crosses the process boundary: numbers, strings, None, lists, tup
 ``fractions.Fraction`` and numeric numpy arrays. Decoding never executes code (no pickle), so a value coming
 back from student code is rebuilt as a genuine ndarray or Python scalar: an object whose ``__eq__`` always
 says True, or an ndarray subclass with tricks, cannot reach the comparisons.
+
+A message is one binary frame: ``MAGIC``, the payload's length, then a JSON header in which each array's
+bytes are a reference ``{"__buf__": i}`` to a raw buffer that follows it (no base64: a 100 x 198 batch of
+boards costs a copy, not an encoding). The reader refuses a frame larger than its limit before reading it.
 """
 from __future__ import annotations
 
-import base64
 import json
 import numbers
+import struct
 from fractions import Fraction
 from typing import Any, Callable
 
@@ -45,8 +49,7 @@ def to_plain(obj: Any, _depth: int = 0) -> Any:
         arr = np.array(obj, copy=True, subok=False, order="C")
         if arr.dtype.kind not in _NUMERIC_KINDS:
             raise WireError(f"an array of dtype {arr.dtype} (only numeric arrays are accepted)")
-        return {"__ndarray__": arr.dtype.str, "shape": list(arr.shape),
-                "data": base64.b64encode(arr.tobytes()).decode("ascii")}
+        return {"__ndarray__": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
     if type(obj) in (list, tuple):
         items = [to_plain(x, _depth + 1) for x in obj]
         return items if type(obj) is list else {"__tuple__": items}
@@ -90,8 +93,13 @@ def from_plain(data: Any, token: Callable[[dict], Any] | None = None) -> Any:
             dtype = np.dtype(data["__ndarray__"])
             if dtype.kind not in _NUMERIC_KINDS:
                 raise WireError(f"an array of dtype {dtype}")
-            raw = base64.b64decode(data["data"])
-            return np.frombuffer(raw, dtype=dtype).reshape(data["shape"]).copy()
+            raw = data["data"]
+            if type(raw) not in (bytes, memoryview):
+                raise WireError("an array without its bytes")
+            try:
+                return np.frombuffer(raw, dtype=dtype).reshape(data["shape"]).copy()
+            except (TypeError, ValueError) as exc:
+                raise WireError(f"an array whose bytes do not match its shape ({exc})") from None
         if "__tuple__" in data:
             return tuple(from_plain(x, token) for x in data["__tuple__"])
         if "__dict__" in data:
@@ -101,7 +109,7 @@ def from_plain(data: Any, token: Callable[[dict], Any] | None = None) -> Any:
     raise WireError(_describe(data))
 
 
-TOKENS = {"__student__", "__rng__"}
+TOKENS = {"__student__", "__rng__", "__object__"}
 
 
 def student_ref(name: str) -> dict:
@@ -114,12 +122,73 @@ def rng_ref(seed: int) -> dict:
     return {"__rng__": int(seed)}
 
 
+MAGIC = b"RLW2"
+_LENGTH = struct.Struct("<Q")
+HEAD = len(MAGIC) + _LENGTH.size
+
+
 def dumps(message: dict) -> bytes:
-    return json.dumps(message, allow_nan=False).encode() + b"\n"
+    """One frame: MAGIC, payload length, header length, JSON header, then each raw buffer with its length."""
+    buffers: list[bytes] = []
+
+    def buffer_ref(obj: Any) -> dict:
+        if type(obj) is bytes:
+            buffers.append(obj)
+            return {"__buf__": len(buffers) - 1}
+        raise TypeError(f"{_describe(obj)} is not plain data")
+
+    header = json.dumps(message, allow_nan=False, default=buffer_ref).encode()
+    parts = [_LENGTH.pack(len(header)), header]
+    for buf in buffers:
+        parts += [_LENGTH.pack(len(buf)), buf]
+    payload = b"".join(parts)
+    return MAGIC + _LENGTH.pack(len(payload)) + payload
 
 
-def loads(line: bytes) -> dict:
-    return json.loads(line)
+def frame_length(head: bytes, limit: int) -> int:
+    """The payload length announced by a frame's first :data:`HEAD` bytes; refuses bad or oversized frames."""
+    if head[:len(MAGIC)] != MAGIC:
+        raise WireError("a message that is not a frame of the grading protocol (was something else written "
+                        "to the grader's pipe?)")
+    (length,) = _LENGTH.unpack_from(head, len(MAGIC))
+    if length > limit:
+        raise WireError(f"a message of {length / 2**20:.0f} MB (the limit is {limit / 2**20:.0f} MB)")
+    return length
+
+
+def loads_payload(payload: bytes) -> dict:
+    """The message of a frame's payload (everything after :data:`HEAD`)."""
+    view = memoryview(payload)
+    try:
+        (size,) = _LENGTH.unpack_from(view, 0)
+        header, offset = bytes(view[8:8 + size]), 8 + size
+        buffers = []
+        while offset < len(view):
+            (n,) = _LENGTH.unpack_from(view, offset)
+            buffers.append(view[offset + 8:offset + 8 + n])
+            offset += 8 + n
+        if offset != len(view):
+            raise ValueError("the buffers overrun the frame")
+
+        def resolve(obj: dict) -> Any:
+            if obj.keys() == {"__buf__"}:
+                index = obj["__buf__"]
+                if type(index) is not int or not 0 <= index < len(buffers):
+                    raise ValueError(f"a reference to buffer {index!r} of {len(buffers)}")
+                return buffers[index]
+            return obj
+
+        message = json.loads(header, object_hook=resolve)
+    except (struct.error, ValueError, RecursionError) as exc:
+        raise WireError(f"a damaged message ({exc})") from None
+    if type(message) is not dict:
+        raise WireError("a message that is not a JSON object")
+    return message
+
+
+def loads(frame: bytes) -> dict:
+    """The message of one whole frame (as :func:`dumps` makes it)."""
+    return loads_payload(frame[HEAD:HEAD + frame_length(frame[:HEAD], len(frame))])
 
 
 def is_number(x: Any) -> bool:

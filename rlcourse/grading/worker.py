@@ -1,13 +1,10 @@
 """The process that runs a student's code while it is graded (``python -m rlcourse.grading.worker FD``).
 
-It reads requests (JSON lines) on stdin and answers on file descriptor FD. The checker never trusts it:
-answers are plain data (see :mod:`rlcourse.grading.wire`) compared in the checker's own process.
-Before the student's code runs, the worker
-  * limits its own memory, CPU time and file sizes (resource limits set by :mod:`sandbox` too),
-  * replaces the code of the course's reference implementations the exercise asks for, so that a
-    question cannot be answered by calling them (every alias and default argument sees the change),
-  * installs an audit hook (which cannot be removed) refusing network access, new processes, signals to
-    other processes, ctypes, reading the instructor's files and writing outside a scratch directory.
+It reads requests (wire frames) on stdin and answers on file descriptor FD. The checker never trusts it:
+answers are plain data (see :mod:`rlcourse.grading.wire`) compared in the checker's own process. Nothing here
+defends anything: the worker runs inside the jail (:mod:`rlcourse.grading.jail`), whose world holds no answer
+(the library it imports is the student library) and no way to the grader, so the student's code may do
+whatever it likes to this process.
 """
 from __future__ import annotations
 
@@ -26,6 +23,7 @@ from rlcourse.grading import wire
 
 CELL_PREFIX = "<cell "
 STDOUT_KEEP = 2000
+ANSWER_LIMIT = 64 * 2**20  # the checker refuses larger answers too (it does not rely on this process)
 
 
 class _TruncatingWriter(io.TextIOBase):
@@ -56,109 +54,10 @@ class _TruncatingWriter(io.TextIOBase):
         return text
 
 
-# ---------------------------------------------------------------- the sandbox
-
-_BLOCKED_EVENTS = {
-    "os.system": "running shell commands",
-    "os.exec": "starting programs",
-    "os.posix_spawn": "starting programs",
-    "os.spawn": "starting programs",
-    "os.fork": "starting processes",
-    "os.forkpty": "starting processes",
-    "subprocess.Popen": "starting processes",
-    "os.kill": "sending signals to processes",
-    "os.killpg": "sending signals to processes",
-    "signal.pthread_kill": "sending signals",
-    "socket.__new__": "network access",
-    "socket.connect": "network access",
-    "socket.bind": "network access",
-    "socket.getaddrinfo": "network access",
-    "socket.sendto": "network access",
-    "resource.setrlimit": "changing resource limits",
-    "resource.prlimit": "changing resource limits",
-    "gc.get_objects": "inspecting the grader's objects",
-    "gc.get_referrers": "inspecting the grader's objects",
-    "gc.get_referents": "inspecting the grader's objects",
-    "sys.remote_exec": "attaching to processes",
-    "_thread.start_new_thread": "starting threads",
-}
-_PATH_EVENTS = {  # event -> positions of path arguments that are written to
-    "os.remove": (0,), "os.rmdir": (0,), "os.rename": (0, 1), "os.mkdir": (0,), "os.chmod": (0,),
-    "os.chown": (0,), "os.truncate": (0,), "os.symlink": (1,), "os.link": (1,), "shutil.rmtree": (0,),
-    "os.utime": (0,),
-}
-
-
-def make_audit_hook(scratch: str, protected: list[str]):
-    """An audit hook that refuses what grading forbids. It has no off switch and keeps everything it uses
-    (paths, tables, helper functions) in its immutable default arguments: the student's code can reach the
-    hook but cannot change what it checks, and Python never removes an audit hook once added."""
-
-    def _under(path, roots, _sep=os.sep):
-        for root in roots:
-            if path == root or path.startswith(root.rstrip(_sep) + _sep):
-                return True
-        return False
-
-    def hook(event, args, _scratch=os.path.realpath(scratch), _protected=tuple(os.path.realpath(p) for p in protected),
-             _blocked=tuple(_BLOCKED_EVENTS.items()), _paths=tuple(_PATH_EVENTS.items()),
-             _realpath=os.path.realpath, _fsdecode=os.fsdecode, _under=_under, _isinstance=isinstance,
-             _devnull=os.devnull, _write_flags=os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_TRUNC,
-             _refuse=PermissionError, _frozen=("__code__", "__defaults__", "__kwdefaults__"), _len=len,
-             _own=make_audit_hook.__code__.co_filename, _getattr=getattr):
-        def real(path):
-            if _isinstance(path, int):
-                return None  # an open descriptor: it was checked when it was opened
-            try:
-                return _realpath(_fsdecode(path))
-            except (TypeError, ValueError):
-                return None
-
-        def writable(path, what):
-            resolved = real(path)
-            if resolved is not None and resolved != _devnull and not _under(resolved, (_scratch,)):
-                raise _refuse(f"{what} {_fsdecode(path)!r} is not allowed while grading "
-                              "(write files only in the current directory)")
-
-        if event == "open":
-            path, mode, flags = args
-            resolved = real(path)
-            if resolved is not None and _under(resolved, _protected):
-                raise _refuse(f"reading {_fsdecode(path)!r} is not allowed while grading")
-            if (mode is not None and ("w" in mode or "a" in mode or "x" in mode or "+" in mode)) or (
-                    mode is None and flags & _write_flags):
-                writable(path, "writing")
-            return
-        if event == "object.__setattr__" and _len(args) > 1 and args[1] in _frozen:
-            # the grader's own functions (this hook among them) and the withheld references stay as they are
-            origin = _getattr(_getattr(args[0], "__code__", None), "co_filename", "")
-            if origin == _own or origin.startswith("<withheld"):
-                raise _refuse(f"changing the grader's function {args[0]!r} is not allowed while grading")
-        for name, what in _blocked:
-            if event == name:
-                raise _refuse(f"{what} is not allowed while grading ({event})")
-        if event.startswith("ctypes."):
-            raise _refuse(f"ctypes is not allowed while grading ({event})")
-        for name, positions in _paths:
-            if event == name:
-                for i in positions:
-                    writable(args[i], "changing")
-
-    return hook
-
-
-def _isolate_network() -> None:
-    """Drop into an empty network namespace where the OS allows it (root, or user namespaces)."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.unshare(0x40000000)  # CLONE_NEWNET; failure is fine, the audit hook still refuses sockets
-    except (OSError, AttributeError):
-        pass
-
+# ---------------------------------------------------------------- limits
 
 def _limit_resources(memory_mb: int, cpu_seconds: int) -> None:
+    """The limits of an unjailed worker (the jail sets its own, tighter ones, before this runs)."""
     import resource
     import signal
 
@@ -166,34 +65,9 @@ def _limit_resources(memory_mb: int, cpu_seconds: int) -> None:
     limits = {resource.RLIMIT_AS: memory_mb * 2**20, resource.RLIMIT_CPU: cpu_seconds,
               resource.RLIMIT_FSIZE: 64 * 2**20, resource.RLIMIT_CORE: 0}
     for which, value in limits.items():
-        try:
-            resource.setrlimit(which, (value, value))
-        except (ValueError, OSError):
-            pass
-
-
-def _poison(module: str, name: str) -> None:
-    """Replace the code of a reference implementation so that every alias of it refuses to run."""
-    obj = getattr(sys.modules[module], name)
-    message = (f"the course's reference {name} is not available while your work is graded: "
-               "implement it yourself")
-    namespace: dict[str, Any] = {}
-    exec(compile(f"def refuse(*args, **kwargs):\n    raise PermissionError({message!r})", f"<withheld {name}>",
-                 "exec"), namespace)
-    refuse = namespace["refuse"]
-    targets = [obj] if not isinstance(obj, type) else [v for v in vars(obj).values() if callable(v)]
-    for fn in targets:
-        fn = getattr(fn, "__func__", fn)
-        if hasattr(fn, "py_func"):
-            # a numba dispatcher: its compiled versions go, and compiling anew (its only way to find a
-            # version for the arguments) refuses; the Python original is poisoned below
-            fn._clear()
-            fn._compile_for_args = refuse
-            fn = fn.py_func
-        if not hasattr(fn, "__code__"):
-            continue
-        fn.__code__ = refuse.__code__.replace(co_name=fn.__code__.co_name)
-        fn.__defaults__, fn.__kwdefaults__ = None, None
+        soft, hard = resource.getrlimit(which)
+        value = value if hard == resource.RLIM_INFINITY else min(value, hard)
+        resource.setrlimit(which, (value, value))
 
 
 # ---------------------------------------------------------------- student code
@@ -231,6 +105,7 @@ class Worker:
         self.out = os.fdopen(out_fd, "wb", buffering=0)
         self.namespace: dict[str, Any] = {"__name__": "__main__", "__builtins__": builtins}
         self.stdout = _TruncatingWriter()
+        self.objects: dict[int, Any] = {}
 
     def reply(self, message: dict) -> None:
         message["stdout"] = self.stdout.take()
@@ -238,7 +113,7 @@ class Worker:
             data = wire.dumps(message)
         except (TypeError, ValueError) as exc:
             data = wire.dumps({"ok": False, "kind": "wire", "message": f"could not send the answer: {exc}"})
-        if len(data) > 64 * 2**20:
+        if len(data) > ANSWER_LIMIT:
             data = wire.dumps({"ok": False, "kind": "wire",
                                "message": f"returned a value of {len(data) / 2**20:.0f} MB, too large to check"})
         self.out.write(data)
@@ -250,12 +125,6 @@ class Worker:
             __import__(module)
         for cell in request["trusted_cells"]:
             _run_cell(cell["name"], cell["source"], self.namespace)
-        for target in request.get("withhold", []):
-            module, name = target.split(":")
-            __import__(module)
-            _poison(module, name)
-        _isolate_network()
-        sys.addaudithook(make_audit_hook(request["scratch"], request.get("protected", [])))
         cell_errors = {}
         for cell in request["cells"]:
             try:
@@ -267,6 +136,8 @@ class Worker:
     def _token(self, data: dict) -> Any:
         if "__rng__" in data:
             return np.random.default_rng(data["__rng__"])
+        if "__object__" in data:
+            return self._object(data["__object__"])
         return self._student_function(data["__student__"])
 
     def _student_function(self, name: str) -> Any:
@@ -277,26 +148,49 @@ class Worker:
             raise _Undefined(f"{name} is defined but is not a function (it is a {type(fn).__name__})")
         return fn
 
-    def call(self, request: dict) -> dict:
-        target = request["target"]
+    def _object(self, key: Any) -> Any:
+        if type(key) is not int or key not in self.objects:
+            raise _Undefined(f"object {key!r} does not exist (any more)")
+        return self.objects[key]
+
+    def _target(self, target: dict) -> Any:
         if "__student__" in target:
-            fn = self._student_function(target["__student__"])
-        else:
-            module, name = target["__library__"].split(":")
-            if not module.startswith("rlcourse.") or module not in sys.modules:
-                raise _Undefined(f"library function {module}:{name} was not preloaded")
-            fn = getattr(sys.modules[module], name)
+            return self._student_function(target["__student__"])
+        if "__object__" in target:
+            method = target["method"]
+            obj = self._object(target["__object__"])
+            if not hasattr(obj, method):
+                raise _Undefined(f"{type(obj).__name__} has no method {method}")
+            return getattr(obj, method)
+        module, name = target["__library__"].split(":")
+        if not module.startswith("rlcourse.") or module not in sys.modules:
+            raise _Undefined(f"library function {module}:{name} was not preloaded")
+        return getattr(sys.modules[module], name)
+
+    def call(self, request: dict) -> dict:
+        fn = self._target(request["target"])
         args = wire.from_plain(request.get("args", []), self._token)
         kwargs = wire.from_plain(request.get("kwargs", {"__dict__": {}}), self._token)
         before = [copy.deepcopy(a) if isinstance(a, np.ndarray) else None for a in args]
         value = fn(*args, **kwargs)
         mutated = [i for i, (a, b) in enumerate(zip(args, before))
                    if b is not None and not (a.shape == b.shape and np.array_equal(a, b, equal_nan=True))]
+        if request.get("keep"):  # the value stays here; the checker gets a handle to call its methods
+            self.objects[len(self.objects)] = value
+            return {"ok": True, "value": None, "object": len(self.objects) - 1, "mutated": mutated}
         return {"ok": True, "value": wire.to_plain(value), "mutated": mutated}
 
+    def requests(self):
+        """The checker's requests, one wire frame each, until it closes our stdin."""
+        stdin = sys.stdin.buffer.raw if hasattr(sys.stdin.buffer, "raw") else sys.stdin.buffer
+        while True:
+            head = _read_exactly(stdin, wire.HEAD)
+            if head is None:
+                return
+            yield wire.loads_payload(_read_exactly(stdin, wire.frame_length(head, 1 << 40)) or b"")
+
     def serve(self) -> None:
-        for line in sys.stdin.buffer:
-            request = wire.loads(line)
+        for request in self.requests():
             try:
                 answer = self.load(request) if request["op"] == "load" else self.call(request)
             except _Undefined as exc:
@@ -304,7 +198,7 @@ class Worker:
             except wire.WireError as exc:
                 answer = {"ok": False, "kind": "wire", "message": f"returned {exc}"}
             except NotImplementedError as exc:
-                answer = {"ok": False, "kind": "not_implemented", "message": "not implemented yet",
+                answer = {"ok": False, "kind": "not_implemented", "message": str(exc) or "not implemented yet",
                           "traceback": student_traceback(exc)}
             except MemoryError as exc:
                 answer = {"ok": False, "kind": "memory", "message": exception_line(exc) or "MemoryError",
@@ -316,6 +210,17 @@ class Worker:
                 answer = {"ok": False, "kind": "error", "message": exception_line(exc),
                           "traceback": student_traceback(exc)}
             self.reply(answer)
+
+
+def _read_exactly(stream, n: int) -> bytes | None:
+    chunks, got = [], 0
+    while got < n:
+        chunk = stream.read(n - got)
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        got += len(chunk)
+    return b"".join(chunks)
 
 
 class _Undefined(Exception):

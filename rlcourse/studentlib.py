@@ -1,0 +1,313 @@
+"""The student library: ``rlcourse/`` without the answers.
+
+Every object listed in an exercise's ``withhold`` (``course.toml``, "module:name" or "module:Class.method") is
+replaced, by an AST transformation of its module's source, with a stub of the same signature whose body raises
+``NotImplementedError("<name> is an exercise answer (exN qK): it is not in the student library")``; a withheld
+class keeps its name and its methods' signatures, every method a stub. The rest of each file is kept verbatim,
+so re-exports (``from .x import y``) keep working and the set-up cells and preloads import as before.
+
+:func:`student_library` builds it once per content (``build/student-lib/<hash>/``, atomically) and returns the
+folder to put first on ``sys.path``. The student bundle (:mod:`rlcourse.build`) uses :func:`write_library` with
+``answering=True``: there a stub answers from the table of calls recorded when the public checks graded the
+solution (:func:`use_recorded_answers`), but only in the checker that loaded the table, never in the student's
+process.
+"""
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rlcourse.course import Course
+from rlcourse.course import load as load_course
+from rlcourse.grading.wire import WireError, from_plain, to_plain
+
+PACKAGE = Path(__file__).resolve().parent
+IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints")
+_COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decorators: their stubs only raise
+# Instructor-only files left out of the student library: the learning check's catalogue of wrong and correct
+# pieces (its variants compute q4's loss; read together, its wrong ones spell the answer out).
+INSTRUCTOR_ONLY = ("dqn/mistakes.py",)
+
+
+@dataclass(frozen=True)
+class Withheld:
+    module: str      # "rlcourse.linear"
+    qualname: str    # "sarsa_update", "SarsaLambda" or "SarsaLambda.update"
+    exercise: str
+    question: str    # "" for a twin whose name is not a question's function
+
+    @property
+    def target(self) -> str:
+        return f"{self.module}:{self.qualname}"
+
+    @property
+    def message(self) -> str:
+        where = f"{self.exercise} {self.question}".strip()
+        return f"{self.qualname} is an exercise answer ({where}): it is not in the student library"
+
+
+def withheld(course: Course) -> list[Withheld]:
+    """Every withheld object of every exercise, in manifest order (the first exercise naming one owns it)."""
+    found: dict[str, Withheld] = {}
+    for ex in course.exercises:
+        for target in ex.withhold:
+            module, sep, qualname = target.partition(":")
+            if not sep or not module.startswith("rlcourse") or not qualname:
+                raise ValueError(f"course.toml: exercise {ex.id} withholds {target!r}; write it as "
+                                 "'rlcourse.module:name' or 'rlcourse.module:Class.method'")
+            question = next((q.id for q in ex.autograded if set(qualname.split(".")) & set(q.functions)), "")
+            found.setdefault(target, Withheld(module, qualname, ex.id, question))
+    return list(found.values())
+
+
+# ---------------------------------------------------------------- the AST transformation
+
+def _stub_body(item: Withheld, answering: bool) -> list[ast.stmt]:
+    if answering:
+        code = (f"return __import__('rlcourse.studentlib', fromlist=['recorded_answer'])"
+                f".recorded_answer({item.target!r}, {item.message!r}, locals())")
+    else:
+        code = f"raise NotImplementedError({item.message!r})"
+    return ast.parse(code).body
+
+
+def _is_compiled(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    names = {n.id if isinstance(n, ast.Name) else n.attr for d in node.decorator_list
+             for n in ast.walk(d) if isinstance(n, (ast.Name, ast.Attribute))}
+    return bool(names & _COMPILED)
+
+
+def _stub_function(node: ast.FunctionDef | ast.AsyncFunctionDef, item: Withheld, answering: bool) -> ast.stmt:
+    stub = type(node)(name=node.name, args=node.args, decorator_list=node.decorator_list, returns=node.returns,
+                      type_comment=None, body=_stub_body(item, answering and not _is_compiled(node)),
+                      **({"type_params": node.type_params} if hasattr(node, "type_params") else {}))
+    return ast.fix_missing_locations(ast.copy_location(stub, node))
+
+
+def _stub_class(node: ast.ClassDef, item: Withheld) -> ast.ClassDef:
+    """The class with only its methods' signatures, each raising; decorators (a dataclass's generated
+    ``__init__``) go, and an ``__init__`` that raises takes their place when the class had none."""
+    methods = [_stub_function(n, item, answering=False) for n in node.body
+               if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))]
+    if not any(m.name == "__init__" for m in methods):
+        init = ast.parse("def __init__(self, *args, **kwargs): pass").body[0]
+        init.body = _stub_body(item, answering=False)
+        methods.insert(0, init)
+    stub = ast.ClassDef(name=node.name, bases=node.bases, keywords=node.keywords, decorator_list=[], body=methods,
+                        **({"type_params": node.type_params} if hasattr(node, "type_params") else {}))
+    return ast.fix_missing_locations(ast.copy_location(stub, node))
+
+
+def _definitions(body: list[ast.stmt], prefix: str = ""):
+    """(qualname, node) of the functions and classes defined at module level and inside classes."""
+    for node in body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            yield prefix + node.name, node
+            if isinstance(node, ast.ClassDef):
+                yield from _definitions(node.body, f"{prefix}{node.name}.")
+
+
+def strip_source(source: str, items: list[Withheld], answering: bool = False, filename: str = "<module>") -> str:
+    """``source`` with each of ``items`` (all of this module) replaced by its stub; other lines verbatim."""
+    lines = source.splitlines(keepends=True)
+    tree = ast.parse(source, filename)
+    defined = dict(_definitions(tree.body))
+    wanted = {item.qualname: item for item in items}
+    missing = sorted(set(wanted) - set(defined))
+    if missing:
+        raise ValueError(f"course.toml withholds {', '.join(missing)} from {filename}, which defines no such "
+                         "function or class (a def or class statement): fix the withhold list")
+    # outermost first, so that a method inside a withheld class is covered by the class's stub
+    replacements: list[tuple[int, int, str]] = []
+    for qualname in sorted(wanted, key=lambda q: q.count(".")):
+        node, item = defined[qualname], wanted[qualname]
+        first = min([node.lineno, *(d.lineno for d in node.decorator_list)])
+        if any(a <= first and node.end_lineno <= b for a, b, _ in replacements):
+            continue
+        stub = _stub_class(node, item) if isinstance(node, ast.ClassDef) else _stub_function(node, item, answering)
+        indent = " " * node.col_offset
+        text = "".join(f"{indent}{line}\n" for line in ast.unparse(stub).splitlines())
+        replacements.append((first, node.end_lineno, text))
+    for first, last, text in sorted(replacements, reverse=True):
+        lines[first - 1:last] = [text]
+    result = "".join(lines)
+    compile(result, filename, "exec")  # a stub that does not compile is a bug here, not in the course
+    return result
+
+
+def _module_file(item: Withheld) -> Path:
+    relative = Path(*item.module.split(".")[1:])
+    path = PACKAGE / relative / "__init__.py" if (PACKAGE / relative).is_dir() else PACKAGE / relative.with_suffix(".py")
+    if not path.is_file():
+        raise ValueError(f"course.toml withholds {item.target}, but there is no module {item.module} "
+                         f"({path} does not exist): fix the withhold list")
+    return path
+
+
+def write_library(dest: Path, items: list[Withheld], answering: bool = False,
+                  keep: frozenset[str] = frozenset()) -> Path:
+    """Copy ``rlcourse/`` into ``dest/rlcourse`` (no caches, no :data:`INSTRUCTOR_ONLY` file) with ``items``
+    stubbed, except those whose target is in ``keep`` (an exercise released with its solutions); returns ``dest``."""
+    shutil.copytree(PACKAGE, dest / "rlcourse", ignore=IGNORED)
+    for relative in INSTRUCTOR_ONLY:
+        (dest / "rlcourse" / relative).unlink()
+    by_file: dict[Path, list[Withheld]] = {}
+    for item in items:
+        if item.target in keep or str(_module_file(item).relative_to(PACKAGE)) in INSTRUCTOR_ONLY:
+            continue
+        by_file.setdefault(_module_file(item), []).append(item)
+    for path, group in by_file.items():
+        stripped = strip_source(path.read_text(), group, answering, str(path.relative_to(PACKAGE.parent)))
+        (dest / "rlcourse" / path.relative_to(PACKAGE)).write_text(stripped)
+    return dest
+
+
+def content_hash(items: list[Withheld]) -> str:
+    """Covers every file of the library (this builder included) and the withhold lists."""
+    digest = hashlib.sha256(json.dumps([(i.target, i.exercise, i.question) for i in items]).encode())
+    for path in sorted(p for p in PACKAGE.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        digest.update(str(path.relative_to(PACKAGE)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def student_library(course: Course | None = None) -> Path:
+    """The folder D whose ``D/rlcourse`` is the student library (put D first on ``sys.path``).
+
+    Built under ``build/student-lib/<content hash>/`` the first time and reused after, so it is cheap to call
+    for every grading run; a build is moved into place in one rename, so a reader never sees half of one."""
+    course = course or load_course(check_notebooks=False)
+    items = withheld(course)
+    home = course.root / "build" / "student-lib"
+    final = home / content_hash(items)
+    if (final / "rlcourse" / "__init__.py").is_file():
+        return final
+    home.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".building-", dir=home))
+    try:
+        write_library(tmp, items)
+        try:
+            os.rename(tmp, final)
+        except OSError:  # another grading run finished the same build first: use that one
+            if not (final / "rlcourse" / "__init__.py").is_file():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return final
+
+
+# ---------------------------------------------------------------- recorded answers (the bundle's checker side)
+
+class InstructorOnly(RuntimeError):
+    """A public check asked a stripped reference about inputs the bundle has no recorded answer for."""
+
+
+def _canonical(obj: Any, depth: int = 0) -> Any:
+    """Plain, order-independent data for hashing a call's arguments (arrays, nets, generators, objects)."""
+    if depth > 32:
+        return "<deep>"
+    if type(obj) in (list, tuple):
+        return [type(obj).__name__, [_canonical(x, depth + 1) for x in obj]]
+    if type(obj) is dict:
+        return ["dict", sorted(([repr(k), _canonical(v, depth + 1)] for k, v in obj.items()), key=str)]
+    try:
+        return to_plain(obj)
+    except WireError:
+        pass
+    if isinstance(obj, np.random.Generator):
+        return ["rng", _canonical(obj.bit_generator.state, depth + 1)]
+    if hasattr(obj, "state_dict") and callable(obj.state_dict):  # a torch module: its class and weights
+        return [type(obj).__qualname__, _canonical(dict(obj.state_dict()), depth + 1)]
+    if isinstance(obj, np.ndarray):
+        return ["ndarray", str(obj.dtype), obj.tolist()]
+    if callable(obj) and hasattr(obj, "__qualname__"):
+        return ["callable", getattr(obj, "__module__", ""), obj.__qualname__]
+    if hasattr(obj, "__dict__"):
+        return [type(obj).__qualname__, _canonical(vars(obj), depth + 1)]
+    return [type(obj).__qualname__, repr(obj)]
+
+
+def call_key(target: str, arguments: dict[str, Any]) -> str:
+    """A canonical hash of a call of ``target`` ("module:qualname") with these bound arguments."""
+    return hashlib.sha256(json.dumps([target, _canonical(arguments)], sort_keys=True).encode()).hexdigest()
+
+
+_TABLE: dict[str, dict] = {}
+_CHECKER_PID: list[int] = []
+
+
+def use_recorded_answers(table_file: str | Path) -> None:
+    """In the checker only (the bundle's public checks call this when they load): stripped references answer
+    the calls recorded in ``table_file``. A forked or other process keeps getting NotImplementedError."""
+    _TABLE.update(json.loads(Path(table_file).read_text()))
+    _CHECKER_PID[:] = [os.getpid()]
+
+
+def recorded_answer(target: str, message: str, arguments: dict[str, Any]) -> Any:
+    """The body of a stub in the bundle: the recorded return value in the checker, NotImplementedError elsewhere."""
+    if _CHECKER_PID != [os.getpid()]:
+        raise NotImplementedError(message)
+    entry = _TABLE.get(call_key(target, arguments))
+    if entry is None:
+        raise InstructorOnly(f"{target} has no recorded answer for these inputs (the reference is not in the "
+                             "student bundle): this check can only be decided by the instructor's grader")
+    for name, value in entry.get("mutated", {}).items():
+        arguments[name][...] = from_plain(value)
+    return from_plain(entry["value"])
+
+
+class CallRecorder:
+    """While active, records every call of the withheld functions made in this process (the checker), with
+    the return value and any argument array the call changed: the table the bundle's stubs answer from."""
+
+    def __init__(self, items: list[Withheld]):
+        self.codes: dict[Any, str] = {}
+        for item in items:
+            obj: Any = importlib.import_module(item.module)
+            for part in item.qualname.split("."):
+                obj = getattr(obj, part)
+            code = getattr(getattr(obj, "py_func", obj), "__code__", None)
+            if code is not None and not hasattr(obj, "py_func"):  # compiled kernels run no Python frame
+                self.codes[code] = item.target
+        self.table: dict[str, dict] = {}
+        self._open: dict[int, tuple[str, dict[str, np.ndarray]]] = {}
+
+    def _profile(self, frame, event: str, arg: Any) -> None:
+        target = self.codes.get(frame.f_code)
+        if target is None:
+            return
+        if event == "call":
+            arguments = dict(frame.f_locals)
+            arrays = {k: v.copy() for k, v in arguments.items() if type(v) is np.ndarray}
+            self._open[id(frame)] = (call_key(target, arguments), arrays, arguments)
+        elif event == "return" and id(frame) in self._open:
+            key, before, arguments = self._open.pop(id(frame))
+            try:
+                entry = {"value": to_plain(arg)}
+            except WireError:
+                return  # not plain data (a torch graph, an object): such a call stays the instructor's
+            changed = {k: to_plain(arguments[k]) for k, v in before.items()
+                       if v.shape != arguments[k].shape or not np.array_equal(v, arguments[k], equal_nan=True)}
+            if changed:
+                entry["mutated"] = changed
+            self.table[key] = entry
+
+    def __enter__(self) -> "CallRecorder":
+        sys.setprofile(self._profile)
+        threading.setprofile(self._profile)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        sys.setprofile(None)
+        threading.setprofile(None)

@@ -1,0 +1,306 @@
+"""The student library (rlcourse.studentlib): every reference and twin is a stub, nothing else changes, it
+imports for every exercise, and neither a reference's code nor a solution's answer lines are in it."""
+from __future__ import annotations
+
+import ast
+import importlib
+import inspect
+import json
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from conftest import ROOT
+
+from rlcourse.studentlib import INSTRUCTOR_ONLY, Withheld, content_hash, strip_source, student_library, withheld
+
+TRIVIAL = 24  # code lines up to this length ("return x", "q = q.copy()") may occur anywhere, and so may
+COERCION = re.compile(r"^(\w+) = np\.(asarray|array|atleast_\dd)\(\1\b")  # "x = np.asarray(x, dtype=float)"
+
+
+BOILERPLATE = {"self.rng = np.random.default_rng(seed)"}  # a seeded generator: set-up, not an answer
+
+
+def significant(line: str) -> bool:
+    return (len(line) > TRIVIAL and not COERCION.match(line) and line not in BOILERPLATE
+            and not line.split("\n")[-1].startswith("raise "))  # an argument check (`if bad: raise`): no answer
+
+
+def plain_call(line: str) -> bool:
+    """``u = helper(a, b)``: one call on names says nothing by itself (the answer is in what is called)."""
+    return re.fullmatch(r"(?:\w+ = |return )?[\w.]+\((?:\w+(?:, )?)*\)", line) is not None
+
+
+@pytest.fixture(scope="module")
+def library(course) -> Path:
+    return student_library(course)
+
+
+def run_in(library: Path, code: str) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter that imports rlcourse from ``library`` (not the editable install)."""
+    prologue = f"import sys\nsys.path.insert(0, {str(library)!r})\nimport rlcourse\n" \
+               f"assert rlcourse.__file__.startswith({str(library)!r}), rlcourse.__file__\n"
+    return subprocess.run([sys.executable, "-c", prologue + textwrap.dedent(code)], cwd="/", capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_it_is_built_once_per_content_and_reused(course, library):
+    assert library.parent == ROOT / "build" / "student-lib" and library.name == content_hash(withheld(course))
+    assert student_library(course) == library
+    assert not list(library.rglob("__pycache__")) or all(p.stat().st_mtime >= library.stat().st_mtime
+                                                          for p in library.rglob("__pycache__"))
+
+
+@pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6"])
+def test_every_exercise_imports_its_preloads_and_setup_cells(course, library, exercise):
+    from rlcourse.grading.notebook import imported_modules, read_notebook, setup_cells
+
+    ex = course.exercise(exercise)
+    setup = setup_cells(read_notebook(ex.release), ex.id)
+    modules = list(dict.fromkeys([*ex.preload, *imported_modules(setup)]))
+    code = "".join(f"import {m}\n" for m in modules) + "".join(c["source"] + "\n" for c in setup)
+    proc = run_in(library, code)
+    assert proc.returncode == 0, f"{ex.id}: {proc.stderr[-3000:]}"
+
+
+def _defined(library: Path, item: Withheld):
+    path = library / Path(*item.module.split(".")).with_suffix(".py")
+    if not path.is_file():
+        path = path.with_suffix("") / "__init__.py"
+    nodes = dict(_walk(ast.parse(path.read_text()).body))
+    return nodes[item.qualname]
+
+
+def _walk(body, prefix=""):
+    for node in body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            yield prefix + node.name, node
+            if isinstance(node, ast.ClassDef):
+                yield from _walk(node.body, f"{prefix}{node.name}.")
+
+
+def in_library(item: Withheld) -> bool:
+    return "/".join(item.module.split(".")[1:]) + ".py" not in INSTRUCTOR_ONLY
+
+
+def test_instructor_only_files_are_left_out(library):
+    assert INSTRUCTOR_ONLY and not [f for f in INSTRUCTOR_ONLY if (library / "rlcourse" / f).exists()]
+
+
+def test_every_withheld_object_is_a_stub_that_says_what_it_is(course, library):
+    for item in filter(in_library, withheld(course)):
+        node = _defined(library, item)
+        functions = [n for n in node.body if isinstance(n, ast.FunctionDef)] if isinstance(node, ast.ClassDef) \
+            else [node]
+        assert functions, item.target
+        for fn in functions:
+            assert len(fn.body) == 1 and isinstance(fn.body[0], ast.Raise), f"{item.target}: {ast.unparse(fn)}"
+            assert ast.unparse(fn.body[0]) == f"raise NotImplementedError({item.message!r})"
+        assert item.message.startswith(f"{item.qualname} is an exercise answer ({item.exercise}")
+
+
+def test_signatures_are_kept(course, library):
+    for item in filter(in_library, withheld(course)):
+        original = importlib.import_module(item.module)
+        for part in item.qualname.split("."):
+            original = getattr(original, part)
+        original = getattr(original, "py_func", original)
+        if inspect.isclass(original):
+            continue
+        stub = _defined(library, item)
+        assert [a.arg for a in stub.args.args] == list(inspect.signature(original).parameters)[:len(stub.args.args)]
+
+
+def _body_lines(node) -> list[str]:
+    """The statements of a function's body, each one text (a loop with its body; lines stripped); of a class,
+    its methods' bodies and its other statements (its methods' signatures stay in the student library)."""
+    body = node.body[1:] if ast.get_docstring(node) is not None else node.body
+    lines = []
+    for stmt in body:
+        if isinstance(node, ast.ClassDef) and isinstance(stmt, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            lines += _body_lines(stmt)
+        else:  # a statement, a loop or an if with all it holds, as one text
+            lines.append("\n".join(line.strip() for line in ast.unparse(stmt).splitlines()))
+    return [line for line in lines if significant(line)]
+
+
+def _library_text(library: Path) -> str:
+    return "\n".join(line.strip() for p in sorted((library / "rlcourse").rglob("*.py"))
+                     for line in ast.unparse(ast.parse(p.read_text())).splitlines())
+
+
+def test_no_withheld_body_is_in_the_library(course, library):
+    text = _library_text(library)
+    for item in withheld(course):
+        original = importlib.import_module(item.module)
+        for part in item.qualname.split("."):
+            original = getattr(original, part)
+        tree = ast.parse(textwrap.dedent(inspect.getsource(getattr(original, "py_func", original))))
+        leaked = [line for line in _body_lines(tree.body[0]) if line in text and not plain_call(line)]
+        assert leaked == [], f"{item.target}: its code is still in the student library: {leaked[:3]}"
+
+
+def answer_lines(notebook: Path) -> list[str]:
+    """The non-trivial code lines of a solution notebook's answer regions, normalised by ast where possible."""
+    lines = []
+    for cell in json.loads(notebook.read_text())["cells"]:
+        src = "".join(cell["source"])
+        if cell["cell_type"] == "code" and "### BEGIN SOLUTION" in src:
+            body = src.split("### BEGIN SOLUTION", 1)[1].split("### END SOLUTION", 1)[0]
+            lines += [line.split("#")[0].strip() for line in body.splitlines()]
+    return [line for line in lines if significant(line)]
+
+
+def test_no_solution_answer_line_is_in_the_library(course, library):
+    text = "\n".join(p.read_text() for p in sorted((library / "rlcourse").rglob("*.py")))
+    for ex in course.exercises:
+        leaked = [line for line in answer_lines(ex.source) if line in text]
+        assert leaked == [], f"{ex.id}: answer lines in the student library: {leaked[:5]}"
+
+
+# The twins a student could answer with, and the answer each gives in the full library: each must compute the
+# reference there (so it is a real twin) and raise NotImplementedError in the student library.
+TWINS = {
+    "scaled distances (ex1 q1)": """
+        from rlcourse.features import _scaled_sq_distances
+        got = np.exp(-0.5 * _scaled_sq_distances(S, C, W))
+        want = np.exp(-0.5 * (((S[:, None, :] - C) / W) ** 2).sum(-1))""",
+    "normalised RBF with a centre at the state (ex1 q1)": """
+        from rlcourse.features import normalized_rbf_features
+        got = np.stack([(lambda p: p[:-1] / p[-1])(normalized_rbf_features(s, np.vstack([C, s]), W)) for s in S])
+        want = np.exp(-0.5 * (((S[:, None, :] - C) / W) ** 2).sum(-1))""",
+    "the separable plan at any centres (ex1 q1)": """
+        from rlcourse.features import _SeparablePlan
+        axes = [np.unique(C[:, d]) for d in range(2)]      # any centres lie on the grid of their coordinates
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+        index = [np.searchsorted(axes[0], c[0]) * len(axes[1]) + np.searchsorted(axes[1], c[1]) for c in C]
+        got = _SeparablePlan.from_grids([(grid, W)])(S)[:, index]
+        want = np.exp(-0.5 * (((S[:, None, :] - C) / W) ** 2).sum(-1))""",
+    "SarsaLambda's q_values (ex1 q2)": """
+        from rlcourse.linear import SarsaLambda
+        agent = SarsaLambda(1, 3, 4, alpha=0.1)
+        agent.weights[0] = Wq
+        got = agent.q_values(phi[None])[0]
+        want = Wq @ phi""",
+    "SarsaLambda with λ = 0 (ex1 q4)": """
+        from rlcourse.linear import SarsaLambda
+        agent = SarsaLambda(1, 3, 4, alpha=0.1, gamma=0.9, lam=0.0, trace="accumulating")
+        agent.weights[0] = Wq
+        agent.update(phi[None], np.array([1]), np.array([-1.0]), phi2[None], np.array([2]), np.array([False]))
+        got = agent.weights[0]
+        want = Wq.copy()
+        want[1] += 0.1 * (-1.0 + 0.9 * Wq[2] @ phi2 - Wq[1] @ phi) * phi""",
+    "batch ε-greedy (ex1 q3)": """
+        from rlcourse.linear import batch_epsilon_greedy
+        got = batch_epsilon_greedy(np.array([[0.1, 0.7, 0.3]]), 0.0, np.random.default_rng(0))[0]
+        want = 1""",
+    "the robot's ε-greedy (ex1 q3)": """
+        from rlcourse.navigation.action_cells import epsilon_greedy
+        got = [epsilon_greedy(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
+        want = [ref_eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]""",
+    "the 16-state task's greedy choice (ex1 q3)": """
+        from rlcourse.sixteen_states import _greedy
+        def eps(q, epsilon, rng):
+            return int(rng.integers(len(q))) if rng.random() < epsilon else _greedy(q, np.ones(len(q)), rng)
+        got = [eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
+        want = [ref_eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]""",
+    "MSE without the ½ (ex4 q4)": """
+        from rlcourse.dqn.mistakes import loss_mse
+        got = 0.5 * float(loss_mse(net, target, batch, 0.9))
+        want = ref_loss""",
+    "Huber variant (ex4 q4, huber option)": """
+        from rlcourse.dqn.mistakes import loss_huber
+        got = float(loss_huber(net, target, batch, 0.9))
+        want = float(__import__("torch").nn.functional.smooth_l1_loss(*taken_and_targets))""",
+    "undetached target (ex4 q4's value)": """
+        from rlcourse.dqn.mistakes import loss_target_not_detached
+        got = float(loss_target_not_detached(net, target, batch, 0.9))
+        want = ref_loss""",
+    "ε without its clip (ex4 q5)": """
+        from rlcourse.dqn.mistakes import epsilon_no_clip
+        got = [epsilon_no_clip(min(t, 100), 1.0, 0.05, 100) for t in (0, 50, 100, 500)]
+        want = [1.0, 0.525, 0.05, 0.05]""",
+}
+
+FIXTURE = """
+import numpy as np
+S = np.array([[-0.45, 0.01], [0.5, -0.05], [0.0, 0.0]])
+C = np.array([[-1.2, -0.07], [-0.5, 0.0], [0.1, 0.03], [0.6, 0.07]])
+W = np.array([0.3, 0.02])
+Wq = np.arange(12.0).reshape(3, 4) / 10
+phi, phi2 = np.array([0.2, 0.5, 0.1, 0.9]), np.array([0.7, 0.1, 0.3, 0.4])
+def ref_eps(q, eps, rng):  # ex1 q3 as the notebook asks: explore with prob eps, else argmax, ties at random
+    if rng.random() < eps:
+        return int(rng.integers(len(q)))
+    best = np.flatnonzero(q == q.max())
+    return int(best[0]) if len(best) == 1 else int(rng.choice(best))
+if {needs_torch}:
+    import torch
+    torch.manual_seed(0)
+    net, target = torch.nn.Linear(4, 2), torch.nn.Linear(4, 2)
+    rng = np.random.default_rng(0)
+    batch = {{"obs": rng.normal(size=(5, 4)).astype(np.float32), "action": np.array([0, 1, 1, 0, 1]),
+             "reward": rng.normal(size=5).astype(np.float32), "next_obs": rng.normal(size=(5, 4)).astype(np.float32),
+             "terminated": np.array([0.0, 0, 1, 0, 0], dtype=np.float32)}}
+    b = {{k: torch.as_tensor(v) for k, v in batch.items()}}
+    taken = net(b["obs"]).gather(1, b["action"][:, None]).squeeze(1)
+    y = (b["reward"] + 0.9 * (1 - b["terminated"]) * target(b["next_obs"]).amax(1)).detach()
+    taken_and_targets = (taken, y)
+    ref_loss = float(0.5 * ((taken - y) ** 2).mean())
+"""
+
+
+@pytest.mark.parametrize("name", list(TWINS))
+def test_a_twin_computes_the_answer_in_the_full_library_and_raises_in_the_student_library(library, name):
+    code = FIXTURE.format(needs_torch="ex4" in name) + textwrap.dedent(TWINS[name]) + \
+        "\nassert np.allclose(np.asarray(got, float), np.asarray(want, float)), (got, want)\nprint('answered')\n"
+    full = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert full.returncode == 0 and "answered" in full.stdout, f"not a twin in the full library: {full.stderr}"
+    stripped = run_in(library, code)
+    assert stripped.returncode != 0, stripped.stdout
+    if "mistakes" in TWINS[name]:  # the whole catalogue is instructor-only
+        assert "No module named 'rlcourse.dqn.mistakes'" in stripped.stderr, stripped.stderr
+    else:
+        assert "NotImplementedError" in stripped.stderr and "is an exercise answer (ex" in stripped.stderr, \
+            stripped.stderr
+
+
+def test_a_withheld_method_leaves_the_rest_of_its_class():
+    source = textwrap.dedent('''
+        import numpy as np
+
+        class Agent:
+            """An agent."""
+            scale = 2.0
+
+            def act(self, q):  # keeps this comment
+                return int(np.argmax(q))
+
+            @property
+            def update(self):
+                """The answer."""
+                return self.scale * 3
+
+        def helper(x, *args, y=1, **kw):
+            return x + y
+        ''')
+    items = [Withheld("m", "Agent.update", "ex9", "q1"), Withheld("m", "helper", "ex9", "")]
+    out = strip_source(source, items)
+    assert "def act(self, q):  # keeps this comment\n        return int(np.argmax(q))" in out
+    assert "scale = 2.0" in out and "self.scale * 3" not in out and "x + y" not in out
+    namespace: dict = {}
+    exec(out, namespace)
+    assert namespace["Agent"]().act([0, 2, 1]) == 1
+    with pytest.raises(NotImplementedError, match=r"Agent.update is an exercise answer \(ex9 q1\)"):
+        namespace["Agent"]().update
+    with pytest.raises(NotImplementedError, match=r"helper is an exercise answer \(ex9\): it is not in the"):
+        namespace["helper"](1, 2, y=3, z=4)
+    assert str(inspect.signature(namespace["helper"])) == "(x, *args, y=1, **kw)"
+
+
+def test_a_withhold_entry_that_names_nothing_is_a_clear_error():
+    with pytest.raises(ValueError, match="withholds nosuch from m.py, which defines no such function"):
+        strip_source("def f():\n    return 1\n", [Withheld("m", "nosuch", "ex1", "")], filename="m.py")

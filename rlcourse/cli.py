@@ -32,10 +32,14 @@ def cmd_check(args: argparse.Namespace) -> int:
     from rlcourse.grading.report import exercise_report
 
     try:
-        result = grade_notebook(args.exercise, args.notebook, hidden=args.hidden, jobs=args.jobs)
+        result = grade_notebook(args.exercise, args.notebook, hidden=args.hidden, jobs=args.jobs,
+                                isolation="preferred")
     except NotebookError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if not result.isolated and not args.json:
+        print("note: graded without the jail (it needs Linux namespaces): a preview; the grade of record is "
+              "recomputed by the instructor")
     print(result.to_json() if args.json else exercise_report(result))
     return 0 if result.score >= result.max_score else 1
 
@@ -45,7 +49,8 @@ def cmd_grade(args: argparse.Namespace) -> int:
 
     return grade_folder(args.exercise, Path(args.submissions), Path(args.out) if args.out else None,
                         jobs=args.jobs, force=args.force, progress=not args.no_progress,
-                        gradebook=Path(args.gradebook) if args.gradebook else None)
+                        gradebook=Path(args.gradebook) if args.gradebook else None,
+                        isolation="off" if args.no_isolation else "required")
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -169,6 +174,9 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--gradebook", help="nbgrader work folder whose gradebook.db receives the points "
                                        "(e.g. build/nbgrader)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.add_argument("--no-isolation", action="store_true",
+                   help="grade without the jail where it cannot be set up (recorded in every result; not for a "
+                        "grade of record)")
     g.set_defaults(fn=cmd_grade)
 
     v = sub.add_parser("validate", help="solution = full marks, stub = 0, every catalogued mistake caught")

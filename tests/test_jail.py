@@ -8,6 +8,8 @@ processes that outlive the question, filling memory, disk or the answer pipe.
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
 import sys
 import time
 
@@ -295,3 +297,15 @@ def test_a_child_of_the_zygote_cannot_change_what_the_next_student_is_forked_fro
     with open(f"/proc/{zygote.proc.pid}/status") as fh:
         status = fh.read()
     assert zygote.alive() and "Uid:" in status
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("unshare"), reason="simulates a grader that is not root")
+def test_an_unprivileged_grader_jails_through_a_user_namespace():
+    # the grader itself runs as uid 1000 in a user namespace of its own, without capabilities: the jail then
+    # goes through a user namespace (and a nested one to drop the capabilities it gives) instead of setuid
+    selected = "absent or root_holds or no_reference or written or visible or capabilities or network"
+    proc = subprocess.run(["unshare", "--user", "--map-user=1000", "--map-group=1000", sys.executable, "-m", "pytest",
+                           "-q", "-p", "no:cacheprovider", str(ROOT / "tests" / "test_jail.py"), "-k", selected],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    assert " passed" in proc.stdout and "skipped" not in proc.stdout.splitlines()[-1]

@@ -144,12 +144,13 @@ def _build_root(spec: JailSpec, uid_option: str) -> None:
     if not os.path.lexists(root + "/tmp"):  # else a read-only path lives under /tmp; TMPDIR says /scratch
         os.symlink("/scratch", root + "/tmp")
     os.makedirs(root + "/proc")
+    # before the host's /proc is gone: in a user namespace the kernel mounts a proc only beside a visible one
+    _mount("proc", root + "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
     os.makedirs(root + "/.old")
     _check(_syscall(SYS_PIVOT_ROOT, root.encode(), (root + "/.old").encode()), "pivot_root")
     os.chdir("/")
     _check(_libc.umount2(b"/.old", MNT_DETACH), "umount the host's root")
     os.rmdir("/.old")
-    _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
     _mount(None, "/", None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
     os.chdir("/scratch")
 

@@ -40,6 +40,7 @@ class StudentError(Exception):
 
 
 ANSWER_LIMIT = 64 * 2**20  # bytes of one answer; more is a verdict, not a memory blow-up of the checker
+STDOUT_KEEP = 4000         # characters of what the student's code printed that the checker keeps
 
 
 @dataclass
@@ -124,7 +125,7 @@ class StudentProcess:
         except wire.WireError as exc:
             self.kill()
             raise StudentError("died", f"the process running your code sent {exc}; it was stopped") from None
-        self.stdout = stdout
+        self.stdout = stdout[:STDOUT_KEEP] + (" [...]" if len(stdout) > STDOUT_KEEP else "")
         if not ok:
             fields = [answer.get(k, "") for k in ("kind", "message", "traceback")]
             raise StudentError(*(f if type(f) is str else repr(f) for f in fields))

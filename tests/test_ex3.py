@@ -1,15 +1,20 @@
-"""ex3 (TD-Gammon): the q5 learning harness, the TD(λ) probe, the check helpers, and what the sandbox withholds."""
+"""ex3 (TD-Gammon): the q5 self-play loop of the checker, its probe, the TD(λ) probe, the check helpers, and what
+the student library withholds."""
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
+import json
 
 import numpy as np
 import pytest
 from conftest import ROOT
 
 from rlcourse.backgammon import check as learning
+from rlcourse.backgammon.board import initial_board
 from rlcourse.backgammon.encoding import encode
-from rlcourse.backgammon.vnet import td_lambda_update
+from rlcourse.backgammon.train import train_self_play
+from rlcourse.backgammon.vnet import VNet, choose_move, td_delta, td_lambda_update
 from rlcourse.grading import probes
 from rlcourse.grading.checks import collecting
 
@@ -23,34 +28,67 @@ def public():
     return module
 
 
-def test_train_chunk_is_reproducible_and_continues():
-    a = learning.train_chunk(games=3, n_hidden=5)
-    b = learning.train_chunk(games=3, n_hidden=5)
-    assert a["games"] == 3 and a["plies"] > 3 * 20 and np.array_equal(a["theta"], b["theta"])
-    fresh = learning.train_chunk(games=0, n_hidden=5)["theta"]
-    assert not np.allclose(a["theta"], fresh)                      # it learnt something
-    c = learning.train_chunk(theta=a["theta"], games_done=3, games=2, n_hidden=5)
-    assert c["games"] == 5 and c["theta"].dtype == np.float32 and c["theta"].shape == a["theta"].shape
+TINY = dataclasses.replace(learning.CONFIG, n_hidden=5, chunk=2, first_evaluation=2, max_games=2, eval_games=10)
 
 
-def test_evaluate_theta_plays_the_random_player():
-    theta = learning.train_chunk(games=0)["theta"]
-    result = learning.evaluate_theta(theta, games=20, seed=1)
-    assert result.games == 20 and 0 <= result.wins <= 20
+def test_learning_check_is_seeded_and_evaluates_here():
+    a = learning.learning_check(learning.LocalPieces(), TINY)
+    b = learning.learning_check(learning.LocalPieces(), TINY)
+    assert a.games == 2 and a.plies > 2 * 20 and np.array_equal(a.theta, b.theta) and a.curve == b.curve
+    assert not np.allclose(a.theta, VNet(5, seed=TINY.net_seed).theta)      # it learnt something
+    assert a.theta.dtype == np.float32 and len(a.curve) == 1 and 0 <= a.curve[0][1] <= 1
 
 
-def test_td_lambda_trace_matches_the_reference_and_sees_in_place_updates():
+def test_the_checkers_loop_is_the_librarys_self_play():
+    """One game of play_game = one game of train_self_play with the same functions plugged in (same dice)."""
+    a, b = VNet(5, seed=3), VNet(5, seed=3)
+    for seed in (11, 12):
+        learning.play_game(learning.LocalPieces(), a, np.random.default_rng(seed), TINY)
+        train_self_play(b, 1, seed=seed, alpha=TINY.alpha, lam=TINY.lam, progress=False, encode_fn=encode,
+                        update_fn=td_lambda_update, delta_fn=td_delta, choose_fn=choose_move)
+    np.testing.assert_allclose(a.theta, b.theta, atol=1e-6)
+
+
+def _constant(*args):
+    return 0.0
+
+
+@pytest.mark.parametrize("function, where", [("encode", "the start"), ("choose_move", "move 1"),
+                                             ("td_delta", "move 1"), ("td_lambda_update", "move 1")])
+def test_a_wrong_value_ends_the_loop_naming_the_function(function, where):
+    pieces = learning.LocalPieces(**{function: _constant})
+    with pytest.raises(learning.Disagreement) as caught:
+        learning.learning_check(pieces, TINY)
+    assert caught.value.function == function and caught.value.where.endswith(where), caught.value
+
+
+def test_an_encoding_off_by_one_unit_is_caught():
+    def off_over_two(board, player):
+        x = encode(board, player).copy()
+        x[97] = (x[97] * 15) / 2                    # the borne-off unit on the bar's scale
+        return x
+
+    with pytest.raises(learning.Disagreement, match="encode"):
+        learning.learning_check(learning.LocalPieces(encode=off_over_two), TINY)
+
+
+def test_td_gammon_step_returns_the_raw_values():
+    boards = np.stack([initial_board()] * 3)
+    got = learning.td_gammon_step(encode, td_delta, td_lambda_update, None, boards, [0, 1, 1])
+    assert got["delta"] is None and got["update"] is None and got["encodings"].shape == (3, 198)
+    ragged = learning.td_gammon_step(lambda b, p: np.zeros(p + 1), td_delta, td_lambda_update, None, boards, [0, 1, 1])
+    assert isinstance(ragged["encodings"], list) and len(ragged["encodings"]) == 3
+
+
+def test_td_lambda_call_shows_what_the_call_left_in_its_inputs():
     rng = np.random.default_rng(0)
     shapes = [(2, 3), (2,), (1,)]
-    params, traces = [rng.normal(size=s) for s in shapes], [rng.normal(size=s) for s in shapes]
-    grads = [[rng.normal(size=s) for s in shapes] for _ in range(3)]
-    got = probes.td_lambda_trace(td_lambda_update, params, traces, grads, [0.5, -0.2, 0.1], 0.1, 0.9, 0.8)
-    p, e = params, traces
-    for k, (g, d) in enumerate(zip(grads, [0.5, -0.2, 0.1])):
-        p, e = td_lambda_update(p, e, g, d, 0.1, 0.9, 0.8)
-        assert all(np.allclose(x, y) for x, y in zip(got["params"][k], p))
-        assert all(np.allclose(x, y) for x, y in zip(got["traces"][k], e))
-    assert got["modified"] == []
+    params, traces, grads = ([rng.normal(size=s) for s in shapes] for _ in range(3))
+    kept = [p.copy() for p in params]
+    got = probes.td_lambda_call(td_lambda_update, params, traces, grads, 0.5, 0.1, 0.9, 0.8)
+    want = td_lambda_update(kept, traces, grads, 0.5, 0.1, 0.9, 0.8)
+    assert all(np.allclose(x, y) for x, y in zip(got["result"][0], want[0]))
+    assert all(np.array_equal(x, y) for x, y in zip(got["params"], kept))
 
     def in_place(params, traces, grads, delta, alpha, gamma, lam):
         for w, t, g in zip(params, traces, grads):
@@ -59,10 +97,8 @@ def test_td_lambda_trace_matches_the_reference_and_sees_in_place_updates():
             w += alpha * delta * t
         return params, traces
 
-    assert probes.td_lambda_trace(in_place, params, traces, grads[:1], [0.5], 0.1, 0.9, 0.8)["modified"] == \
-        ["params", "traces"]
-    with pytest.raises(TypeError, match="pair"):
-        probes.td_lambda_trace(lambda *a: a[0], params, traces, grads[:1], [0.5], 0.1, 0.9, 0.8)
+    got = probes.td_lambda_call(in_place, params, traces, grads, 0.5, 0.1, 0.9, 0.8)
+    assert not all(np.array_equal(x, y) for x, y in zip(got["params"], kept))
 
 
 def test_unit_names_follow_the_layout(public):
@@ -82,24 +118,18 @@ def test_make_board_and_the_reference_encoding(public):
     assert x[196] == 0 and x[197] == 1
 
 
-@pytest.mark.parametrize("call", ["encode_into.py_func", "encode_into"])
-def test_the_compiled_twin_of_encode_is_withheld(call):
-    from rlcourse.course import load
-    from rlcourse.grading.engine import _protected
-    from rlcourse.grading.notebook import answer_cells, read_notebook, setup_cells
-    from rlcourse.grading.sandbox import Limits, LoadRequest, StudentError, StudentProcess
+@pytest.mark.parametrize("twin", ["fast.encode_into.py_func(board[None], player, np.zeros((1, 198), np.float32))[0]",
+                                  "fast.encode_into(board[None], player, np.zeros((1, 198), np.float32))[0]",
+                                  "encoding.encode_batch(board[None], player)[0]"])
+def test_a_twin_of_encode_earns_nothing(twin, tmp_path):
+    """The student library has no working twin of the answer: an encode that calls one scores 0 on q1."""
+    from conftest import with_answer, write_nb
 
-    course = load(ROOT, check_notebooks=False)
-    ex = course.exercise("ex3")
-    nb = read_notebook(ex.source)
-    cheat = {"name": "cheat", "source": "from rlcourse.backgammon.fast import encode_into\n"
-                                        "def cheat(board, player):\n"
-                                        f"    return {call}(board[None], player, "
-                                        "np.zeros((1, 198), np.float32))[0]\n"}
-    with StudentProcess(Limits(60, ex.memory_mb)) as student:
-        student.load(LoadRequest(cells=answer_cells(nb, "ex3") + [cheat], trusted_cells=setup_cells(nb, "ex3"),
-                                 preload=list(ex.preload), withhold=list(ex.withhold), protected=_protected(course)))
-        board = np.zeros(26, dtype=np.int8)
-        board[6], board[19] = 5, -5
-        with pytest.raises(StudentError, match="reference encode_into is not available"):
-            student.cheat(board, 0)
+    from rlcourse.grading.engine import grade_notebook
+
+    nb = json.loads((ROOT / "solutions" / "ex3" / "ex3.ipynb").read_text())
+    cheat = ("from rlcourse.backgammon import encoding, fast\n\n\ndef encode(board, player):\n"
+             f"    board = np.asarray(board, dtype=np.int8)\n    return {twin}\n")
+    path = write_nb(tmp_path / "ex3.ipynb", with_answer(nb, "ex3-q1-answer", cheat))
+    result = grade_notebook("ex3", path, questions=["q1"], isolation="preferred")
+    assert result.questions[0].points == 0, result.questions[0].message

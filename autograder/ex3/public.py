@@ -1,6 +1,4 @@
 """Public checks of ex3 (shipped to students). The references run here, in the checker's process."""
-import time
-
 import numpy as np
 
 from rlcourse.backgammon import check as learning
@@ -104,35 +102,53 @@ def update_case(seed: int, steps: int = 1, zero_traces: bool = False):
     return params, traces, grads, deltas
 
 
-def reference_trace(params, traces, grads, deltas, alpha, gamma, lam):
-    out_p, out_e = [], []
-    for g, d in zip(grads, deltas):
-        params, traces = td_lambda_update(params, traces, g, d, alpha, gamma, lam)
-        out_p.append(params)
-        out_e.append(traces)
-    return out_p, out_e
-
-
-def run_update(student, case, alpha, gamma, lam):
-    params, traces, grads, deltas = case
-    return student.run("rlcourse.grading.probes:td_lambda_trace", student_ref("td_lambda_update"), params, traces,
-                       grads, deltas, alpha, gamma, lam)
-
-
 _UPDATE_HINT = ("first decay the traces and add the gradient, e = gamma * lam * e + grad (per array), then move the "
                 "weights along the NEW traces, w = w + alpha * delta * e; return (new_params, new_traces)")
 
 
-def expect_update(student, case, alpha, gamma, lam, call):
-    got = run_update(student, case, alpha, gamma, lam)
-    want_p, want_e = reference_trace(*case, alpha, gamma, lam)
-    for step, (gp, ge, wp, we) in enumerate(zip(got["params"], got["traces"], want_p, want_e)):
-        where = f"{call}, step {step + 1}" if len(want_p) > 1 else call
-        for k, (g, w) in enumerate(zip(ge, we)):
-            expect_array(g, w, call=f"{where}: new_traces[{k}]", hint=_UPDATE_HINT)
-        for k, (g, w) in enumerate(zip(gp, wp)):
-            expect_array(g, w, call=f"{where}: new_params[{k}]", hint=_UPDATE_HINT)
-    return got
+def update_call(student, params, traces, grads, delta, alpha, gamma, lam) -> dict:
+    """One call of the student's td_lambda_update in its process; its raw result and the inputs after the call."""
+    return student.run("rlcourse.grading.probes:td_lambda_call", student_ref("td_lambda_update"), params, traces,
+                       grads, float(delta), alpha, gamma, lam)
+
+
+def expect_arrays_like(got, want: list[np.ndarray], what: str, call: str) -> list[np.ndarray]:
+    """``got`` must be a list of arrays equal to ``want``; returns them as float arrays."""
+    expect(isinstance(got, (list, tuple)) and len(got) == len(want),
+           f"{what} must be a list of {len(want)} arrays (one per parameter array), it is {_shown(got)}",
+           call=call, hint=_UPDATE_HINT)
+    for k, (g, w) in enumerate(zip(got, want)):
+        expect_array(g, w, call=f"{call}: {what}[{k}]", hint=_UPDATE_HINT)
+    return [np.asarray(g, dtype=float) for g in got]
+
+
+def _shown(value) -> str:
+    """A short picture of a returned value for a message."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape}" if value.size > 6 else np.array2string(value, precision=4)
+    if isinstance(value, (list, tuple)):
+        return f"a {type(value).__name__} of length {len(value)}"
+    return repr(value)
+
+
+def expect_update(student, case, alpha, gamma, lam, call) -> list[dict]:
+    """Every step of ``case`` equals the reference; each step is fed the student's previous (checked) result.
+    Returns what each call left in its inputs."""
+    params, traces, grads, deltas = case
+    after = []
+    for step, (g, d) in enumerate(zip(grads, deltas)):
+        where = f"{call}, step {step + 1}" if len(deltas) > 1 else call
+        want_p, want_e = td_lambda_update(params, traces, g, d, alpha, gamma, lam)
+        got = update_call(student, params, traces, g, d, alpha, gamma, lam)
+        result = got["result"]
+        expect(isinstance(result, (tuple, list)) and len(result) == 2,
+               f"td_lambda_update must return the pair (new_params, new_traces), it returned {_shown(result)}",
+               call=where, hint=_UPDATE_HINT)
+        traces_next = expect_arrays_like(result[1], want_e, "new_traces", where)
+        params = expect_arrays_like(result[0], want_p, "new_params", where)
+        traces = traces_next
+        after.append({name: got[name] for name in ("params", "traces", "grads")})
+    return after
 
 
 _SHAPE_TEXT = "parameter arrays of shapes (3, 4), (3,), (3,), (1,)"
@@ -144,10 +160,14 @@ def update_one_step(student):
                                                           "alpha 0.1, gamma 1, lam 0.7")
 
 
-@check("q2", "the inputs are not modified")
+@check("q2", "the right step, and the inputs are not modified")
 def update_pure(student):
-    got = run_update(student, update_case(21), 0.1, 0.9, 0.8)
-    expect(not got["modified"], f"td_lambda_update changed its input lists {got['modified']} in place",
+    case = update_case(21)
+    after = expect_update(student, case, 0.1, 0.9, 0.8, f"one step, {_SHAPE_TEXT}, alpha 0.1, gamma 0.9, lam 0.8")[0]
+    sent = {"params": case[0], "traces": case[1], "grads": case[2][0]}
+    modified = [name for name, arrays in sent.items()
+                if any(not np.array_equal(a, b) for a, b in zip(after[name], arrays))]
+    expect(not modified, f"td_lambda_update changed its input lists {modified} in place",
            call=f"one step, {_SHAPE_TEXT}",
            hint="build new arrays, e.g. [gamma * lam * e + g for e, g in zip(traces, grads)]; `e *= ...` or "
                 "`w += ...` write into the caller's arrays")
@@ -181,15 +201,11 @@ def delta_terminal(student):
 
 # ---------------------------------------------------------------- q4 choose_move
 
-def as_index(got):
-    """An integer index from the wire (a numpy integer arrives as an array of one element), or the value unchanged."""
-    if isinstance(got, np.ndarray) and got.size == 1 and got.ndim <= 1 and got.dtype.kind in "iu":
-        return int(got.reshape(()))
-    return got
-
-
 def expect_choice(student, values, player, call):
-    got = as_index(student.choose_move(np.asarray(values, dtype=np.float32), player))
+    raw = student.choose_move(np.asarray(values, dtype=np.float32), player)
+    got = learning.as_index(raw)
+    expect(got is not None, f"choose_move must return an int index, it returned {_shown(raw)}", call=call,
+           hint="return int(np.argmax(values)) for player 0, int(np.argmin(values)) for player 1")
     expect_equal(got, choose_move(np.asarray(values, dtype=np.float32), player), call=call,
                  hint="V is the probability that player 0 wins: player 0 takes the afterstate of largest V "
                       "(np.argmax), player 1 the one of smallest V (np.argmin); return an int index")
@@ -213,41 +229,44 @@ def choose_ties(student):
 
 # ---------------------------------------------------------------- q5 learning
 
-def train_and_evaluate(student, max_games: int = learning.MAX_GAMES) -> tuple[bool, list, float]:
-    """Train chunk by chunk in the student's process, evaluate here; stop at the threshold, or with a
-    message when the next chunk would not fit into the time budget."""
-    theta, games, curve, seconds = None, 0, [], 0.0
-    refs = [student_ref(name) for name in ("encode", "td_lambda_update", "td_delta", "choose_move")]
-    start, last = time.monotonic(), 0.0
-    while games < max_games:
-        expect(time.monotonic() - start + last <= learning.TIME_BUDGET,
-               f"training is too slow to finish in time: {games} games took {seconds:.0f} s "
-               f"({games / max(seconds, 1e-9):.1f} games/s), and the check may need {max_games} games within "
-               f"{learning.TIME_BUDGET:.0f} s", call="train_self_play with your four functions",
-               hint="encode runs for every afterstate of every move (about a thousand calls a game): keep it lean, "
-                    "one pass over the 24 points, no printing, imports or copies of the board per call")
-        got = student.run("rlcourse.backgammon.check:train_chunk", *refs, theta, games, learning.CHUNK)
-        last = got["seconds"]
-        theta, games, seconds = got["theta"], got["games"], seconds + got["seconds"]
-        expect(np.all(np.isfinite(theta)), f"after {games} games of self-play the network's parameters are not all "
-               "finite", call="train_self_play with your four functions",
-               hint="check the sign of delta and that the weights move by alpha * delta * e")
-        if games >= learning.FIRST_EVALUATION:
-            result = learning.evaluate_theta(theta)
-            curve.append((games, result.win_rate))
-            if result.win_rate >= learning.THRESHOLD:
-                return True, curve, seconds
-    return False, curve, seconds
+def _disagreement_hint(d) -> str:
+    """What to look at when the self-play loop met a wrong value of ``d.function``."""
+    if d.function == "encode":
+        try:
+            got = np.asarray(d.got, dtype=float).reshape(198)
+            i = int(np.flatnonzero(~np.isclose(got, d.expected, atol=1e-6))[0])
+            return f"the first wrong entry is {unit_name(i)}: {unit_hint(i)}; q1's checks say more"
+        except (TypeError, ValueError, IndexError):
+            return "encode must return a float array of shape (198,); q1's checks say more"
+    if d.function == "choose_move":
+        return ("return the int index of the afterstate of largest V for player 0, of smallest V for player 1 "
+                "(np.argmax / np.argmin); q4's checks say more")
+    if d.function == "td_delta":
+        return "delta = outcome - v at the end of the game, v_next - v otherwise; q3's checks say more"
+    return _UPDATE_HINT + "; q2's checks say more"
 
 
 @check("q5", "your functions train a net that beats the random player")
 def learns(student):
-    passed, curve, seconds = train_and_evaluate(student)
-    rates = ", ".join(f"{100 * r:.0f} % after {g}" for g, r in curve)
-    expect(passed, f"the net trained by self-play with your four functions won {rates} games against the random "
-           f"player (over {learning.EVAL_GAMES} games each, {seconds:.0f} s of training); it needs "
-           f"{100 * learning.THRESHOLD:.0f} % by {learning.MAX_GAMES} games",
-           call=f"train_self_play(VNet({learning.N_HIDDEN}), alpha={learning.ALPHA}, lam={learning.LAMBDA}) in "
-                f"chunks of {learning.CHUNK} games, evaluated with the library's greedy NetAgent",
+    cfg = learning.CONFIG
+    call = (f"self-play TD(lambda) of VNet({cfg.n_hidden}, seed={cfg.net_seed}), alpha={cfg.alpha}, "
+            f"lam={cfg.lam}, gamma={cfg.gamma}, with your four functions; evaluated every {cfg.chunk} games from "
+            f"{cfg.first_evaluation} on by {cfg.eval_games} games of the library's greedy NetAgent against "
+            "RandomAgent")
+    try:
+        result = learning.learning_check(learning.StudentPieces(student), cfg)
+    except learning.Disagreement as d:
+        expect(False, f"during self-play ({d.where}) your {d.function} returned {_shown(d.got)}, TD-Gammon needs "
+               f"{_shown(d.expected) if d.function != 'td_lambda_update' else 'the TD(lambda) step'}",
+               call=d.call, hint=_disagreement_hint(d))
+    rates = ", ".join(f"{100 * r:.0f} % after {g}" for g, r in result.curve) or "no evaluation yet"
+    expect(not result.out_of_time,
+           f"training is too slow to finish in time: {result.games} games took {result.seconds:.0f} s, and the "
+           f"check may need {cfg.max_games} games within {cfg.time_budget:.0f} s (win rates so far: {rates})",
+           call=call, hint="encode runs for every afterstate of every move (about a thousand calls a game): keep "
+                           "it lean, one pass over the 24 points, no printing, imports or copies of the board per call")
+    expect(result.passed, f"the net won {rates} games against the random player ({result.seconds:.0f} s of "
+           f"training); it needs {100 * cfg.threshold:.0f} % by {cfg.max_games} games (the reference functions "
+           f"reach it after {learning.REFERENCE_GAMES} games over seeds)", call=call,
            hint="make q1-q4 pass first; then look at whose perspective V takes (player 0's) in encode and "
                 "choose_move, and at the sign of delta")

@@ -1,106 +1,317 @@
-"""The learning check of ex3 q5: the student's four functions drive the library's self-play loop.
+"""The learning check of ex3 q5: self-play TD(λ) in the checker's process, the student's four functions
+called over the wire.
 
-Training runs in the student's process (:func:`train_chunk`, called by the check with the student's
-``encode``, ``td_lambda_update``, ``td_delta`` and ``choose_move``), a chunk of games at a time; the
-parameters come back over the wire as one flat array and are evaluated in the checker's process with
-the library's :class:`~rlcourse.backgammon.agents.NetAgent` against
-:class:`~rlcourse.backgammon.agents.RandomAgent` (:func:`evaluate_theta`), so a submission cannot
-fake its win rate. :func:`learning_check` does both in one process (tests, measurements).
+Everything that decides the points runs here, in the checker: the games (board, dice, legal
+afterstates), the network's parameters θ and the traces e (float32, laid out as
+:class:`~rlcourse.backgammon.vnet.VNet`), V and ∇V (the library's forward pass and backpropagation),
+the evaluation against :class:`~rlcourse.backgammon.agents.RandomAgent`, the threshold and the verdict.
+The student's process only answers calls, two per move (:class:`StudentPieces`):
 
-Why these numbers (measured, 198-40-1, α = 0.1, λ = 0.7): self-play nets hover around 50 % against
-random for the first 1500-2500 games (the output bias swings with the latest outcomes while the
-position features are still flat), then jump to 99-100 % within a few hundred games. The reference
-functions written in plain Python train at 15-25 games/s on one loaded core (the compiled default
-path: 150-200 games/s), so up to MAX_GAMES games take 2-4 minutes.
+1. ``choose_move(V, player)`` over the values of the legal afterstates;
+2. :func:`td_gammon_step`, a mechanical probe: ``td_delta`` of the move just made, ``td_lambda_update``
+   with that δ (θ, e and ∇V(s) sent from here), then ``encode`` of each afterstate of the next move.
+
+Each value that comes back is compared with the reference on the same input before it is used
+(:func:`play_game`), so the net is trained by the student's values, and a wrong one ends the check with
+a :class:`Disagreement` naming the function, the input, what was expected and what came back.
+
+One move, with s the position before it and s' the chosen afterstate (on-line TD(λ), Tesauro 1995)::
+
+    k = choose_move(V(x(a) for each afterstate a), player)     player 0 max, player 1 min
+    δ = z − V(s) if s' ends the game (z = 1 if player 0 won), else V(s') − V(s)
+    e ← γλ e + ∇V(s);   θ ← θ + α δ e                          (e = 0 at the start of each game)
 """
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
 from .agents import NetAgent, RandomAgent
-from .encoding import encode as _ref_encode
+from .board import initial_board
+from .encoding import N_INPUTS
 from .evaluate import EvalResult, evaluate
-from .train import TrainingLog, train_self_play
-from .vnet import VNet
-from .vnet import choose_move as _ref_choose
-from .vnet import td_delta as _ref_delta
-from .vnet import td_lambda_update as _ref_update
-
-N_HIDDEN = 40
-ALPHA, LAMBDA = 0.1, 0.7       # train_self_play's defaults
-NET_SEED = 0                   # initial weights of the checked net
-TRAIN_SEED = 0                 # dice of the self-play games (chunk k uses TRAIN_SEED * 100_003 + games so far)
-CHUNK = 500                    # games per call into the student's process
-FIRST_EVALUATION = 1500        # no evaluation before: the plateau around 50 % lasts at least this long
-MAX_GAMES = 4000
-EVAL_GAMES = 400               # against RandomAgent, half as player 0 and half as player 1
-EVAL_SEED = 2026
-THRESHOLD = 0.90               # win rate; 400 games: 95 % interval about ±3 points. After the jump the
-                               # reference is at 94-100 %; "both players maximise" reaches 81-88 % (q4 catches it)
-TIME_BUDGET = 540.0            # s of training before the check gives up (q5's time_limit is 600 s)
+from .fast import afterstates_fast, encode_into, forward_into
+from .rules import opening_roll
+from .vnet import VNet, choose_move, td_delta, td_lambda_update
 
 
-def _pieces(encode, td_lambda_update, td_delta, choose_move) -> dict:
-    """The four hooks of train_self_play; ``None`` is the library's Python reference (not the compiled
-    default path, so that timings and numerics are those of plugged-in functions)."""
-    return {"encode_fn": encode or _ref_encode, "update_fn": td_lambda_update or _ref_update,
-            "delta_fn": td_delta or _ref_delta, "choose_fn": choose_move or _ref_choose}
+@dataclass(frozen=True)
+class Config:
+    """The trained net and the schedule of q5 (measured: see :data:`CONFIG`)."""
+    n_hidden: int = 10
+    alpha: float = 0.3
+    lam: float = 0.5
+    gamma: float = 1.0
+    net_seed: int = 0              # initial weights, VNet(n_hidden, net_seed)
+    train_seed: int = 0            # dice of self-play game g: default_rng(train_seed * 100_003 + g)
+    chunk: int = 100               # games between evaluations
+    first_evaluation: int = 600    # no evaluation before
+    max_games: int = 2500
+    eval_games: int = 400          # against RandomAgent, half as player 0 and half as player 1
+    eval_seed: int = 2026
+    threshold: float = 0.90        # win rate (400 games: 95 % interval about ±3 points)
+    time_budget: float = 420.0     # s of training before the check gives up (q5's time_limit is 480 s)
 
 
-def train_chunk(encode=None, td_lambda_update=None, td_delta=None, choose_move=None,
-                theta: np.ndarray | None = None, games_done: int = 0, games: int = CHUNK, *,
-                n_hidden: int = N_HIDDEN, net_seed: int = NET_SEED, train_seed: int = TRAIN_SEED,
-                alpha: float = ALPHA, lam: float = LAMBDA) -> dict:
-    """Continue self-play TD(λ) of the net with flat parameters ``theta`` (``None``: a fresh
-    ``VNet(n_hidden, net_seed)``) for ``games`` games, with the given pieces.
-
-    Returns plain data: ``theta`` (float32), ``games`` (done in all), ``seconds``, ``plies``, ``wins0``
-    (self-play games won by player 0 in this chunk)."""
-    net = VNet(n_hidden, seed=net_seed)
-    if theta is not None:
-        net.theta[:] = np.asarray(theta, dtype=np.float32)
-    log = TrainingLog()
-    start = time.perf_counter()
-    train_self_play(net, games, seed=train_seed * 100_003 + games_done, alpha=alpha, lam=lam, progress=False,
-                    log=log, **_pieces(encode, td_lambda_update, td_delta, choose_move))
-    return {"theta": net.theta.copy(), "games": games_done + games, "seconds": time.perf_counter() - start,
-            "plies": log.plies, "wins0": log.wins0}
+CONFIG = Config()
+REFERENCE_GAMES = "1400 (seed 0)"  # games the reference needs to reach the threshold (measured with LocalPieces)
 
 
-def evaluate_theta(theta: np.ndarray, n_hidden: int = N_HIDDEN, games: int = EVAL_GAMES,
-                   seed: int = EVAL_SEED) -> EvalResult:
+class Disagreement(Exception):
+    """A value returned by a student's function differs from the reference on the same input."""
+
+    def __init__(self, function: str, call: str, expected: Any, got: Any, where: str):
+        super().__init__(f"{function} on {call} ({where}): expected {expected!r}, got {got!r}")
+        self.function, self.call, self.expected, self.got, self.where = function, call, expected, got, where
+
+
+# ---------------------------------------------------------------- the student's side (mechanical probe)
+
+def td_gammon_step(encode: Callable, td_delta: Callable, td_lambda_update: Callable, td: dict | None,
+                   boards: np.ndarray, players: list) -> dict:
+    """The calls of one move that need nothing from the checker in between, in the student's process:
+    ``delta = td_delta(v, v_next, outcome, terminated)`` and ``td_lambda_update(params, traces, grads, delta,
+    alpha, gamma, lam)`` for the move just made (``td``; ``None`` at the start of a game), then
+    ``encode(board, player)`` for each row of ``boards``. Returns the raw return values (the encodings
+    stacked into one array when they are arrays of one shape); the checker validates them."""
+    delta = update = None
+    if td is not None:
+        delta = td_delta(td["v"], td["v_next"], td["outcome"], td["terminated"])
+        update = td_lambda_update(td["params"], td["traces"], td["grads"], delta, td["alpha"], td["gamma"],
+                                  td["lam"])
+    encodings = [encode(board, player) for board, player in zip(boards, players)]
+    if encodings and all(type(x) is np.ndarray and x.shape == encodings[0].shape for x in encodings):
+        encodings = np.stack(encodings)
+    return {"delta": delta, "update": update, "encodings": encodings}
+
+
+class StudentPieces:
+    """The student's four functions over the wire: ``choose_move`` and one :func:`td_gammon_step` a move."""
+
+    def __init__(self, student):
+        from rlcourse.grading.wire import student_ref
+
+        self.student = student
+        self.refs = [student_ref(name) for name in ("encode", "td_delta", "td_lambda_update")]
+
+    def choose(self, values: np.ndarray, player: int) -> Any:
+        return self.student.choose_move(values, player)
+
+    def step(self, td: dict | None, boards: list, players: list) -> dict:
+        return self.student.run("rlcourse.backgammon.check:td_gammon_step", *self.refs, td, boards, players)
+
+
+class LocalPieces:
+    """The same calls in this process (tests, measurements); the library's references by default."""
+
+    def __init__(self, encode: Callable | None = None, td_delta: Callable = td_delta,
+                 td_lambda_update: Callable = td_lambda_update, choose_move: Callable = choose_move):
+        self.encode = encode or _reference_encode
+        self.td_delta, self.td_lambda_update, self.choose = td_delta, td_lambda_update, choose_move
+
+    def step(self, td: dict | None, boards: list, players: list) -> dict:
+        return td_gammon_step(self.encode, self.td_delta, self.td_lambda_update, td, boards, players)
+
+
+def _reference_encode(board: np.ndarray, player: int) -> np.ndarray:
+    return encode_into(np.asarray(board, dtype=np.int8)[None], player, np.empty((1, N_INPUTS), np.float32))[0]
+
+
+# ---------------------------------------------------------------- the checker's side
+
+def _encodings(boards: np.ndarray, players: list) -> np.ndarray:
+    """The reference encodings (compiled) of ``boards`` (n, 26), each with its player to move."""
+    out = np.empty((len(boards), N_INPUTS), dtype=np.float32)
+    players = np.asarray(players, dtype=np.int64)
+    for player in (0, 1):
+        rows = players == player
+        if rows.all():
+            return encode_into(boards, player, out)
+        if rows.any():
+            out[rows] = encode_into(boards[rows], player, np.empty((int(rows.sum()), N_INPUTS), np.float32))
+    return out
+
+
+def _forward(net: VNet, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Hidden activations (n, H) and values (n,) of encodings X (n, 198): ``net.forward``, compiled."""
+    h = np.empty((X.shape[0], net.n_hidden), dtype=np.float32)
+    v = np.empty(X.shape[0], dtype=np.float32)
+    forward_into(net.theta, X, net.n_hidden, h, v)
+    return h, v
+
+
+def _shaped_like(flat: np.ndarray, arrays: list[np.ndarray]) -> list[np.ndarray]:
+    """``flat`` cut into arrays shaped like ``arrays`` (the layout of ``VNet.params``)."""
+    ends = np.cumsum([a.size for a in arrays])[:-1]
+    return [part.reshape(a.shape) for part, a in zip(np.split(flat, ends), arrays)]
+
+
+def _as_number(got: Any) -> float | None:
+    """A real number from the wire (a numpy scalar arrives as a 0-d array), else None."""
+    if isinstance(got, np.ndarray) and got.size == 1 and got.dtype.kind in "iuf":
+        got = got.reshape(())[()]
+    if isinstance(got, (bool, np.bool_)) or not isinstance(got, (int, float, np.integer, np.floating)):
+        return None
+    return float(got)
+
+
+def as_index(got: Any) -> int | None:
+    """An integer index from the wire, else None (a float such as 0.0 is not an index)."""
+    if isinstance(got, np.ndarray) and got.size == 1 and got.ndim <= 1 and got.dtype.kind in "iu":
+        return int(got.reshape(()))
+    if isinstance(got, (bool, np.bool_)) or not isinstance(got, (int, np.integer)):
+        return None
+    return int(got)
+
+
+def _as_arrays(got: Any, like: list[np.ndarray]) -> list[np.ndarray] | None:
+    """A list of float arrays shaped like ``like``, else None."""
+    if not isinstance(got, (list, tuple)) or len(got) != len(like):
+        return None
+    out = []
+    for g, w in zip(got, like):
+        if not isinstance(g, np.ndarray) or g.shape != w.shape or g.dtype.kind not in "iuf":
+            return None
+        out.append(g.astype(np.float32))
+    return out
+
+
+def _close(got: np.ndarray, want: np.ndarray) -> bool:
+    """|got − want| <= 1e-6 + 1e-5 |want| everywhere (float32 against float64 arithmetic), no nan or inf."""
+    return bool((np.abs(got - want) <= 1e-6 + 1e-5 * np.abs(want)).all())
+
+
+def _checked_encodings(got: Any, boards: np.ndarray, players: list, where: str) -> np.ndarray:
+    """The student's encodings of ``boards`` as float32 (n, 198), each compared with the reference."""
+    want = _encodings(boards, players)
+    if isinstance(got, np.ndarray) and got.shape == want.shape and got.dtype.kind in "iuf":
+        X = got.astype(np.float32)
+        if _close(X, want):
+            return X
+        i = int(np.flatnonzero(~(np.abs(X - want) <= 1e-6 + 1e-5 * np.abs(want)).all(axis=1))[0])
+        mine = got[i]
+    else:
+        rows = list(got) if isinstance(got, (list, np.ndarray)) and len(got) == len(want) else None
+        bad = [] if rows is None else [i for i, x in enumerate(rows) if not (
+            isinstance(x, np.ndarray) and x.shape == (N_INPUTS,) and x.dtype.kind in "iuf")]
+        i = bad[0] if bad else 0
+        mine = got if rows is None else rows[i]
+    raise Disagreement("encode", f"encode({boards[i].tolist()}, player={players[i]})", want[i], mine, where)
+
+
+def _checked_choice(got: Any, values: np.ndarray, player: int, where: str) -> int:
+    want = choose_move(values, player)
+    if as_index(got) != want:
+        raise Disagreement("choose_move", f"choose_move({np.round(values.astype(float), 4).tolist()}, player={player})",
+                           want, got, where)
+    return want
+
+
+def _checked_td(got: dict, td: dict, where: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The student's δ and (new_params, new_traces), each compared with the reference on the same input."""
+    args = (td["v"], td["v_next"], td["outcome"], td["terminated"])
+    want_delta = td_delta(*args)
+    delta = _as_number(got["delta"])
+    if delta is None or not np.isclose(delta, want_delta, rtol=1e-5, atol=1e-6):
+        raise Disagreement("td_delta", "td_delta({:.6g}, {:.6g}, {}, {})".format(*args), want_delta, got["delta"],
+                           where)
+    want_p, want_e = td_lambda_update(td["params"], td["traces"], td["grads"], want_delta, td["alpha"],
+                                      td["gamma"], td["lam"])
+    call = (f"td_lambda_update(params, traces, grads, delta={want_delta:.6g}, alpha={td['alpha']}, "
+            f"gamma={td['gamma']}, lam={td['lam']}) with the net's arrays of shapes "
+            f"{[p.shape for p in td['params']]}")
+    update = got["update"]
+    pair = update if isinstance(update, (list, tuple)) and len(update) == 2 else (None, None)
+    params, traces = _as_arrays(pair[0], want_p), _as_arrays(pair[1], want_e)
+    for name, mine, want in (("new_params", params, want_p), ("new_traces", traces, want_e)):
+        if mine is None or not _close(np.concatenate([g.ravel() for g in mine]),
+                                      np.concatenate([w.ravel() for w in want])):
+            raise Disagreement("td_lambda_update", call, f"{name} = {want}", update, where)
+    return params, traces
+
+
+def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG, where: str = "") -> tuple[int, int]:
+    """One self-play game driven by ``pieces``, ``net.theta`` updated after every move; returns (winner, plies).
+
+    The dice follow :func:`rlcourse.backgammon.train.train_self_play` (same ``rng`` calls)."""
+    state = initial_board()
+    player, dice = opening_roll(rng)
+    rolls = rng.integers(1, 7, size=(512, 2))
+    traces = [np.zeros_like(p) for p in net.params]
+    A = afterstates_fast(state, dice, player)
+    boards, players = np.concatenate([state[None].astype(np.int8), A]), [player] + [1 - player] * len(A)
+    X = _checked_encodings(pieces.step(None, boards, players)["encodings"], boards, players,
+                           f"{where}, the start")
+    h, v = _forward(net, X[:1])
+    x, h, v, X = X[0], h[0], float(v[0]), X[1:]
+    for ply in range(100000):
+        at = f"{where}, move {ply + 1}"
+        Hs, V = _forward(net, X)
+        k = _checked_choice(pieces.choose(V, player), V, player, at)
+        nxt = A[k]
+        done_0, done_1 = nxt.max() <= 0, nxt.min() >= 0
+        terminated = bool(done_0 or done_1)
+        td = {"v": v, "v_next": float(V[k]), "outcome": 1.0 if done_0 else 0.0, "terminated": terminated,
+              "params": [p.copy() for p in net.params], "traces": traces,
+              "grads": _shaped_like(net.grad_from(x, h, v), net.params),
+              "alpha": cfg.alpha, "gamma": cfg.gamma, "lam": cfg.lam}
+        boards, players = np.empty((0, 26), dtype=np.int8), []
+        if not terminated:
+            state, player = nxt, 1 - player
+            dice = (int(rolls[ply % 512, 0]), int(rolls[ply % 512, 1]))
+            A = afterstates_fast(state, dice, player)
+            boards, players = A, [1 - player] * len(A)
+        got = pieces.step(td, boards, players)
+        params, traces = _checked_td(got, td, at)
+        net.params = params
+        if terminated:
+            return (0 if done_0 else 1), ply + 1
+        x, h, v = X[k], Hs[k], float(V[k])
+        X = _checked_encodings(got["encodings"], boards, players, at)
+    raise RuntimeError("game did not end")
+
+
+def evaluate_theta(theta: np.ndarray, cfg: Config = CONFIG) -> EvalResult:
     """The greedy net with flat parameters ``theta`` against the random player (library code only)."""
-    net = VNet(n_hidden)
+    net = VNet(cfg.n_hidden)
     net.theta[:] = np.asarray(theta, dtype=np.float32)
-    return evaluate(NetAgent(net), RandomAgent(), games, seed)
+    return evaluate(NetAgent(net), RandomAgent(), cfg.eval_games, cfg.eval_seed)
 
 
-def learning_check(encode=None, td_lambda_update=None, td_delta=None, choose_move=None, *,
-                   max_games: int = MAX_GAMES, chunk: int = CHUNK, first_evaluation: int = FIRST_EVALUATION,
-                   threshold: float = THRESHOLD, **train_kwargs) -> dict:
-    """Train chunk by chunk (evaluating from ``first_evaluation`` games on) until the net wins at least
-    ``threshold`` of EVAL_GAMES against random, or ``max_games`` are played. One process."""
-    theta, games, curve, seconds = None, 0, [], 0.0
-    while games < max_games:
-        got = train_chunk(encode, td_lambda_update, td_delta, choose_move, theta, games, chunk, **train_kwargs)
-        theta, games, seconds = got["theta"], got["games"], seconds + got["seconds"]
-        if games >= first_evaluation:
-            result = evaluate_theta(theta, train_kwargs.get("n_hidden", N_HIDDEN))
-            curve.append((games, result.win_rate))
-            if result.win_rate >= threshold:
-                break
-    passed = bool(curve) and curve[-1][1] >= threshold
-    return {"passed": passed, "games": games, "train_seconds": seconds, "curve": curve, "theta": theta}
+@dataclass
+class LearningResult:
+    passed: bool
+    games: int
+    seconds: float                 # of training (the evaluations not included)
+    curve: list                    # (games, win rate) after each evaluation
+    theta: np.ndarray
+    plies: int = 0
+    out_of_time: bool = False
 
 
-def _load_kernels() -> None:
-    """Play one tiny self-play game with the Python references, so that the compiled kernels the loop
-    needs (move generation, forward pass; every argument layout) are loaded now: this module is
-    preloaded by ex3, and in the closed grading sandbox numba's first call of a kernel needs ctypes,
-    which is refused. The compiled twins of the answers (encode_into, td_lambda_step) stay cold."""
-    train_self_play(VNet(2, seed=0), 1, seed=0, progress=False, **_pieces(None, None, None, None))
-
-
-_load_kernels()
+def learning_check(pieces, cfg: Config = CONFIG) -> LearningResult:
+    """Self-play from ``VNet(cfg.n_hidden, cfg.net_seed)`` with ``pieces``, evaluated every ``cfg.chunk``
+    games from ``cfg.first_evaluation`` on, until the win rate against random reaches ``cfg.threshold``
+    or ``cfg.max_games`` are played (or the next chunk would not fit into ``cfg.time_budget``).
+    Raises :class:`Disagreement` at the first wrong value."""
+    net = VNet(cfg.n_hidden, seed=cfg.net_seed)
+    curve, games, plies, seconds, last = [], 0, 0, 0.0, 0.0
+    while games < cfg.max_games:
+        if seconds + last > cfg.time_budget:
+            return LearningResult(False, games, seconds, curve, net.theta, plies, out_of_time=True)
+        start = time.perf_counter()
+        for g in range(games, games + cfg.chunk):
+            rng = np.random.default_rng(cfg.train_seed * 100_003 + g)
+            _, n = play_game(pieces, net, rng, cfg, f"self-play game {g + 1}")
+            plies += n
+        games += cfg.chunk
+        last = time.perf_counter() - start
+        seconds += last
+        if games >= cfg.first_evaluation:
+            curve.append((games, evaluate_theta(net.theta, cfg).win_rate))
+            if curve[-1][1] >= cfg.threshold:
+                return LearningResult(True, games, seconds, curve, net.theta, plies)
+    return LearningResult(False, games, seconds, curve, net.theta, plies)

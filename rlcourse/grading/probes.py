@@ -356,46 +356,10 @@ def call_with_tensors(fn: Callable, *args, **kwargs):
 # ---------------------------------------------------------------- ex3: TD(λ) with eligibility traces
 # Plain numpy: needs nothing in the exercise's `preload` beyond numpy.
 
-def _as_array_list(value, like: list, what: str) -> list:
-    if not isinstance(value, (list, tuple)) or len(value) != len(like):
-        raise TypeError(f"{what} must be a list of {len(like)} arrays (one per parameter array), "
-                        f"it is {type(value).__name__}" + (f" of length {len(value)}" if hasattr(value, "__len__")
-                                                           else ""))
-    out = []
-    for k, (v, ref) in enumerate(zip(value, like)):
-        v = np.asarray(v, dtype=np.float64)
-        if v.shape != np.shape(ref):
-            raise ValueError(f"{what}[{k}] has shape {v.shape}, but the parameter it belongs to has shape "
-                             f"{np.shape(ref)}")
-        out.append(v)
-    return out
-
-
-def td_lambda_trace(update_fn: Callable, params: list, traces: list, grads: list, deltas: list, alpha: float,
-                    gamma: float, lam: float) -> dict:
-    """``len(deltas)`` successive steps ``params, traces = update_fn(params, traces, grads[k], deltas[k], alpha,
-    gamma, lam)``, each fed the previous step's results (copies, float64).
-
-    Returns ``params``/``traces`` after every step (lists of lists of arrays) and ``modified``: the names of
-    the input lists whose arrays the first call changed in place (``params``, ``traces``, ``grads``)."""
-    params = [np.array(p, dtype=np.float64) for p in params]
-    traces = [np.array(e, dtype=np.float64) for e in traces]
-    steps_params, steps_traces, modified = [], [], []
-    for k, delta in enumerate(deltas):
-        g = [np.array(x, dtype=np.float64) for x in grads[k]]
-        before = {"params": [p.copy() for p in params], "traces": [e.copy() for e in traces],
-                  "grads": [x.copy() for x in g]}
-        inputs = {"params": params, "traces": traces, "grads": g}
-        result = update_fn(params, traces, g, float(delta), alpha, gamma, lam)
-        if k == 0:
-            modified = [name for name, arrays in inputs.items()
-                        if any(not np.array_equal(a, b) for a, b in zip(arrays, before[name]))]
-        if not isinstance(result, (tuple, list)) or len(result) != 2:
-            raise TypeError("td_lambda_update must return the pair (new_params, new_traces), it returned "
-                            f"{type(result).__name__}" + (f" of length {len(result)}" if hasattr(result, "__len__")
-                                                          else ""))
-        params = _as_array_list(result[0], params, "new_params")
-        traces = _as_array_list(result[1], traces, "new_traces")
-        steps_params.append([p.copy() for p in params])
-        steps_traces.append([e.copy() for e in traces])
-    return {"params": steps_params, "traces": steps_traces, "modified": modified}
+def td_lambda_call(update_fn: Callable, params: list, traces: list, grads: list, delta: float, alpha: float,
+                   gamma: float, lam: float) -> dict:
+    """One call ``update_fn(params, traces, grads, delta, alpha, gamma, lam)``; returns its raw ``result`` and
+    the three input lists as they are after the call (``params``, ``traces``, ``grads``), so that the checker
+    can see an update made in place (the wire sends copies: only here are the caller's arrays the student's)."""
+    result = update_fn(params, traces, grads, delta, alpha, gamma, lam)
+    return {"result": result, "params": params, "traces": traces, "grads": grads}

@@ -410,12 +410,15 @@ def run_example1(
 CHECK_SEEDS = tuple(range(8))
 
 
-def example1_learning_check(features_fn: FeatureFn, seeds: Sequence[int] = CHECK_SEEDS) -> dict:
+def example1_learning_check(features_fn: FeatureFn | np.ndarray, seeds: Sequence[int] = CHECK_SEEDS) -> dict:
     """Does a coding learn faster than one-hot where the bias is right, and not where it is wrong?
 
-    Runs :func:`linear_q_learning` with ``features_fn`` and with one-hot on both tasks, same
-    seeds and hyper-parameters. ``passed`` is True when the coding's mean episodes-to-learn is
-    smaller than one-hot's on "climb" and not smaller on "detour". About 2 s for 8 seeds.
+    Runs :func:`linear_q_learning` with ``features_fn`` (a coding or its :func:`feature_table`) and
+    with one-hot on both tasks, same seeds and hyper-parameters. ``passed`` is True when the
+    coding's mean episodes-to-learn is smaller than one-hot's on "climb" and not smaller on
+    "detour". About 2 s for 8 seeds. ex5 q7 runs it in the checker's process on the table of the
+    student's coding (the 16 rows come over the wire), so no number of it is computed where the
+    student's code runs.
 
     Returns:
         dict with ``episodes_to_learn[task][coding]`` (means over seeds), the two comparisons,

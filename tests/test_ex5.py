@@ -1,12 +1,15 @@
 """ex5's grading harness (rlcourse.grading.probes: the no-free-lunch average) and manifest, beyond `rlcourse validate ex5`.
 
-The harness is run here with the library's nfl_average in place of a student's: it must give the theorem's exact 1/2,
-see every training labeling, notice an answer that never asks the learner, and its result must cross the wire.
+The harness is run here with the library's nfl_average in place of a student's: it must relay the theorem's exact 1/2
+and the training labels the learner was shown (the checks count them in the checker), an answer that never asks the
+learner shows none, and its result must cross the wire.
 """
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,16 +17,37 @@ import pytest
 from rlcourse import course as course_mod
 from rlcourse import inductive_bias, nfl
 from rlcourse.grading import engine, probes, wire
+from rlcourse.grading.checks import collecting
+
+ROOT = Path(__file__).resolve().parents[1]
 
 LEARNERS = sorted(probes.nfl_learners())
+
+
+def _public():
+    spec = importlib.util.spec_from_file_location("ex5_public_for_tests", ROOT / "autograder/ex5/public.py")
+    module = importlib.util.module_from_spec(spec)
+    with collecting("tests.ex5.public", hidden=False):
+        spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.parametrize("name", LEARNERS)
 def test_recorded_library_average_is_exactly_one_half(name):
     got = probes.nfl_average_recorded(nfl.nfl_average, name, 3, [0, 1, 2, 4])
     assert got["value"] == Fraction(1, 2) and got["type"] == "Fraction"
-    assert got["labelings"] == 2**4 and got["calls"] == 2**4   # the library calls once per training labeling
-    assert wire.from_plain(wire.to_plain(got)) == got
+    assert got["shown"].shape == (2**4, 4)   # the library calls once per training labeling
+    assert _public().distinct_labelings(got["shown"], 4) == 2**4
+    back = wire.from_plain(wire.to_plain(got))
+    assert back["value"] == got["value"] and np.array_equal(back["shown"], got["shown"])
+
+
+def test_distinct_labelings_counts_only_0_1_rows_of_length_k():
+    count = _public().distinct_labelings
+    shown = np.array([[0, 1], [0, 1], [1, 1], [-1, -1]])
+    assert count(shown, 2) == 2                    # a repeat counts once, a malformed call not at all
+    assert count(shown, 3) == 0 and count(np.zeros((0, 2)), 2) == 0
+    assert count(np.zeros((5, 0)), 0) == 1        # no training input: one (empty) labeling
 
 
 @pytest.mark.parametrize("name", LEARNERS)
@@ -42,7 +66,7 @@ def test_plain_learner_is_one_row_of_the_batched_learner(name):
 
 def test_an_answer_that_never_asks_the_learner_is_noticed():
     got = probes.nfl_average_recorded(lambda learner, n_bits, train: Fraction(1, 2), "majority", 3, [0, 7])
-    assert got["value"] == Fraction(1, 2) and got["calls"] == 0 and got["labelings"] == 0
+    assert got["value"] == Fraction(1, 2) and got["shown"].shape == (0, 2)
 
 
 def test_a_float_or_a_non_number_comes_back_as_its_type():

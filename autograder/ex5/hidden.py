@@ -1,16 +1,24 @@
 """Hidden checks of ex5 (instructor only: never shipped, reported by name and message only)."""
+import importlib.util
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 
-from rlcourse.grading.checks import check, expect, expect_array, expect_equal
-from rlcourse.grading.probes import nfl_learners
-from rlcourse.grading.wire import student_ref
-from rlcourse.nfl import nfl_average, off_training_set_accuracy
+from rlcourse.grading.checks import check, collecting, expect, expect_array, expect_equal
+from rlcourse.nfl import off_training_set_accuracy
 from rlcourse.sixteen_states import example1_features
 from rlcourse.two_point import augment, fit_two_points, predict
 
 _RNG_SEED = 500
+
+# The public module's helpers, loaded by path (check modules are not a package); its checks register under a
+# throwaway key, so they are not counted twice.
+_spec = importlib.util.spec_from_file_location("rlcourse_checks_ex5_public_helpers",
+                                               Path(__file__).with_name("public.py"))
+_public = importlib.util.module_from_spec(_spec)
+with collecting("rlcourse_checks.ex5.public_helpers", hidden=False):
+    _spec.loader.exec_module(_public)
 
 
 def _strong_fit(got, x, y, bias, call):
@@ -85,12 +93,14 @@ def hidden_augment(student):
                      f"augment(x={x.tolist()}, y={y.tolist()}, shifts={shifts.tolist()})")
 
 
-@check("q3", "the data given are not changed")
+@check("q3", "the right points, and the data given are not changed")
 def hidden_augment_no_mutation(student):
-    x, y = np.array([0.3, 1.1]), np.array([1.7, 0.9])
-    student.augment(x, y, np.array([-0.1, 0.0, 0.1]))
-    expect(not student.last_mutated, f"augment changed its argument(s) {student.last_mutated} (0 = x, 1 = y, "
-           "2 = shifts)", call="augment(x, y, shifts=[-0.1, 0, 0.1])")
+    x, y, shifts = np.array([0.3, 1.1]), np.array([1.7, 0.9]), np.array([-0.1, 0.0, 0.1])
+    got = student.augment(x, y, shifts)
+    mutated = student.last_mutated
+    _same_points(got, x, y, shifts, "augment(x=[0.3, 1.1], y=[1.7, 0.9], shifts=[-0.1, 0, 0.1])")
+    expect(not mutated, f"augment changed its argument(s) {mutated} (0 = x, 1 = y, 2 = shifts)",
+           call="augment(x, y, shifts=[-0.1, 0, 0.1])")
 
 
 # ---------------------------------------------------------------- q4
@@ -118,14 +128,7 @@ def hidden_accuracy_zero(student):
 # ---------------------------------------------------------------- q5
 
 def _nfl(student, learner, n_bits, train_inputs):
-    got = student.run("rlcourse.grading.probes:nfl_average_recorded", student_ref("nfl_average"), learner, n_bits,
-                      list(train_inputs))
-    want = nfl_average(nfl_learners()[learner], n_bits, train_inputs)
-    call = f"nfl_average({learner} learner, n_bits={n_bits}, train_inputs={list(train_inputs)})"
-    expect(isinstance(got["value"], Fraction) and got["value"] == want,
-           f"expected the exact Fraction {want}, got {got['type']} {got['value']!r}", call=call)
-    expect(got["labelings"] == 2 ** len(train_inputs),
-           f"the learner saw {got['labelings']} of the {2 ** len(train_inputs)} training labelings", call=call)
+    _public.expect_nfl(student, learner, n_bits, train_inputs, exact_type=True)
 
 
 @check("q5", "n = 4: all 65 536 functions, the majority learner", weight=2)
@@ -155,12 +158,11 @@ def hidden_features_any_z(student):
 
 @check("q7", "other seeds (8-15): faster than one-hot on 'climb', not on 'detour'")
 def hidden_learning_other_seeds(student):
-    got = student.run("rlcourse.sixteen_states:example1_learning_check", student_ref("example1_features"),
-                      list(range(8, 16)))
+    got, call = _public.learning(student, tuple(range(8, 16)))
     e = got["episodes_to_learn"]
     expect(got["passed"], f"mean episodes to learn, your coding vs one-hot: climb {e['climb']['features']:.2f} vs "
            f"{e['climb']['one-hot']:.2f}, detour {e['detour']['features']:.2f} vs {e['detour']['one-hot']:.2f}",
-           call="example1_learning_check(example1_features, seeds 8-15)")
+           call=call)
 
 
 # ---------------------------------------------------------------- q8

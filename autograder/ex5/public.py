@@ -7,7 +7,7 @@ from rlcourse.grading.checks import check, expect, expect_array, expect_close, e
 from rlcourse.grading.probes import nfl_learners
 from rlcourse.grading.wire import student_ref
 from rlcourse.nfl import nfl_average, off_training_set_accuracy
-from rlcourse.sixteen_states import example1_features
+from rlcourse.sixteen_states import CHECK_SEEDS, example1_features, example1_learning_check, feature_table
 from rlcourse.two_point import CONSTRAINED, PROCESSES, augment, fit_two_points, predict
 
 X_TRAIN = np.array([0.5, 2.0])  # the two training points of the notebook
@@ -149,27 +149,43 @@ def accuracy_fraction(student):
 # ---------------------------------------------------------------- q5 nfl_average
 
 def nfl_run(student, learner, n_bits, train_inputs):
+    """The student's nfl_average with a library learner that records the training labels it is shown (relayed
+    raw by the probe; the checks below count them here)."""
     return student.run("rlcourse.grading.probes:nfl_average_recorded", student_ref("nfl_average"), learner, n_bits,
                        list(train_inputs))
 
 
-def expect_nfl(student, learner, n_bits, train_inputs, hint=""):
-    """The student's average equals the exact reference (a Fraction, or a float within 1e-12) and the learner saw
-    every training labeling."""
+def distinct_labelings(shown, k) -> int:
+    """How many distinct 0/1 training labelings of length k the learner was shown (rows of ``shown``)."""
+    shown = np.asarray(shown)
+    if shown.ndim != 2 or shown.shape[1] != k:
+        return 0
+    valid = shown[np.isin(shown, (0, 1)).all(axis=1)]
+    return len(np.unique(valid, axis=0)) if k else min(len(valid), 1)
+
+
+def expect_nfl(student, learner, n_bits, train_inputs, hint="", exact_type=False):
+    """The student's average equals the exact reference (a Fraction, or a float within 1e-12; ``exact_type``: a
+    Fraction only) and the learner was shown every one of the 2^k training labelings."""
     got = nfl_run(student, learner, n_bits, train_inputs)
     want = nfl_average(nfl_learners()[learner], n_bits, train_inputs)
     call = f"nfl_average({learner} learner, n_bits={n_bits}, train_inputs={list(train_inputs)})"
     value = got["value"]
-    expect(value is not None, f"expected a number, got a {got['type']}", call=call)
+    expect(isinstance(value, (int, float, Fraction, np.integer, np.floating)) and not isinstance(value, bool),
+           f"expected a number, got a {got['type']}", call=call, hint="return the average as a fractions.Fraction")
     exact = value == want if isinstance(value, Fraction) else abs(float(value) - float(want)) <= 1e-12
     expect(exact, f"expected {want} (= {float(want):.6g}), got {value!r}", call=call,
            hint=hint or f"average the off-training-set accuracy over all 2^(2^n) = {2 ** 2 ** n_bits} boolean "
                         "functions (labelings of the 2^n inputs), counting only the inputs outside the training set")
     k = len(train_inputs)
-    expect(got["labelings"] == 2 ** k,
-           f"the learner was shown {got['labelings']} distinct training labelings in {got['calls']} calls; visiting "
+    seen = distinct_labelings(got["shown"], k)
+    expect(seen == 2 ** k,
+           f"the learner was shown {seen} distinct training labelings in {len(got['shown'])} calls; visiting "
            f"every function shows it all 2^{k} = {2 ** k}", call=call,
            hint="call learner(train_x, train_y, test_x) for the training labels of each function")
+    expect(not exact_type or isinstance(value, Fraction),
+           f"expected a fractions.Fraction, got a {type(value).__name__} ({value!r})", call=call,
+           hint="sum Fractions (start from Fraction(0)), not floats, and divide by the number of functions")
 
 
 @check("q5", "constant-0 learner, n = 3, the lecture's training set", weight=2)
@@ -184,12 +200,9 @@ def nfl_nearest(student):
     expect_nfl(student, "nearest neighbour", 3, [0, 3, 5])
 
 
-@check("q5", "returns an exact Fraction")
+@check("q5", "returns an exact Fraction (and the right one)")
 def nfl_exact(student):
-    got = nfl_run(student, "majority", 2, [0, 3])
-    expect(got["type"] == "Fraction", f"expected a fractions.Fraction, got a {got['type']} ({got['value']!r})",
-           call="nfl_average(majority learner, n_bits=2, train_inputs=[0, 3])",
-           hint="sum Fractions (start from Fraction(0)), not floats, and divide by the number of functions")
+    expect_nfl(student, "majority", 2, [0, 3], exact_type=True)
 
 
 # ---------------------------------------------------------------- q6 example1_features
@@ -205,9 +218,17 @@ def features_lecture(student):
 
 # ---------------------------------------------------------------- q7 learning
 
-def learning(student, seeds=None):
-    args = (student_ref("example1_features"),) + ((list(seeds),) if seeds is not None else ())
-    return student.run("rlcourse.sixteen_states:example1_learning_check", *args)
+def learning(student, seeds=CHECK_SEEDS):
+    """:func:`example1_learning_check` run here, on the table of the student's coding (16 calls over the wire):
+    the board, Q-learning, its random streams and the comparison never run in the student's process."""
+    call = f"example1_learning_check(the table of your example1_features), seeds {seeds[0]}-{seeds[-1]}"
+    try:
+        table = feature_table(student.example1_features)
+    except (ValueError, TypeError) as err:
+        expect(False, f"the learning needs one finite feature vector per state, of one length: {err}", call=call,
+               hint="example1_features(state, z) returns a numpy array of shape (18,) (check q6)")
+    with np.errstate(all="ignore"):   # a coding with large entries may overflow: it then learns nothing
+        return example1_learning_check(table, seeds), call
 
 
 def _episodes(got, task):
@@ -217,17 +238,19 @@ def _episodes(got, task):
 
 @check("q7", "faster than one-hot where the bias is right ('climb')")
 def learns_climb(student):
-    got = learning(student)
-    expect(got["faster_where_bias_right"], _episodes(got, "climb") + ": your coding should need fewer",
-           call="example1_learning_check(example1_features), seeds 0-7",
+    got, call = learning(student)
+    expect(got["faster_where_bias_right"], _episodes(got, "climb") + ": your coding should need fewer", call=call,
            hint="the shared entries x_17 and x_18 carry what is learnt in one state to all others; check q6")
 
 
-@check("q7", "not faster than one-hot where the bias is wrong ('detour')")
+@check("q7", "not faster than one-hot where the bias is wrong ('detour'), while faster where it is right")
 def no_gain_detour(student):
-    got = learning(student)
+    got, call = learning(student)
+    expect(got["faster_where_bias_right"], _episodes(got, "climb") + ": a coding that does not learn 'climb' faster "
+           "than one-hot shows no bias at all, so its 'detour' result says nothing", call=call,
+           hint="the shared entries x_17 and x_18 carry what is learnt in one state to all others; check q6")
     expect(not got["faster_where_bias_wrong"], _episodes(got, "detour") + ": a coding with the lecture's bias "
-           "should not beat one-hot where going up is wrong", call="example1_learning_check(example1_features), seeds 0-7",
+           "should not beat one-hot where going up is wrong", call=call,
            hint="x_18 = 0.1, not 1: a large shared bias dominates the one-hot entries and changes what the coding "
                 "assumes")
 

@@ -201,20 +201,20 @@ def plain_nfl_learner(name: str) -> Callable:
 def nfl_average_recorded(nfl_average_fn: Callable, learner: str, n_bits: int, train_inputs: list) -> dict:
     """``nfl_average_fn(learner, n_bits, train_inputs)`` with a named library learner, recording what it is shown.
 
-    Returns ``value`` (the answer if it is a number, else None), ``type`` (its type's name), ``calls`` (how often
-    the learner was called) and ``labelings`` (how many distinct training labelings it was shown: all 2^k
-    when every function was visited).
+    Only relays (the checker decides): ``value`` is the answer as returned when it is a number (None otherwise,
+    ``type`` then names it for the message) and ``shown`` the training labels of every learner call, in order
+    (calls x k, int8; an entry -1 where a call's labels were not a 0/1 vector of length k).
     """
     import numbers
 
     plain = plain_nfl_learner(learner)
-    seen: set[tuple] = set()
-    calls = 0
+    k = len(train_inputs)
+    shown: list[np.ndarray] = []
 
     def recorded(train_x, train_y, test_x):
-        nonlocal calls
-        calls += 1
-        seen.add(tuple(int(v) for v in np.asarray(train_y).ravel()))
+        labels = np.asarray(train_y).ravel()
+        ok = labels.shape == (k,) and np.isin(labels, (0, 1)).all()
+        shown.append(labels.astype(np.int8) if ok else np.full(k, -1, np.int8))
         return plain(train_x, train_y, test_x)
 
     recorded.__name__ = plain.__name__
@@ -222,8 +222,8 @@ def nfl_average_recorded(nfl_average_fn: Callable, learner: str, n_bits: int, tr
     number = isinstance(value, numbers.Number) and not isinstance(value, (bool, complex))
     if isinstance(value, np.ndarray) and value.size == 1:
         value, number = value.reshape(())[()], True
-    return {"value": value if number else None, "type": type(value).__name__, "calls": calls,
-            "labelings": len(seen)}
+    return {"value": value if number else None, "type": type(value).__name__,
+            "shown": np.array(shown, dtype=np.int8).reshape(len(shown), k)}
 
 
 # ---------------------------------------------------------------- ex4: deep Q-learning

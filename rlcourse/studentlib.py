@@ -15,6 +15,7 @@ process.
 from __future__ import annotations
 
 import ast
+import base64
 import hashlib
 import importlib
 import json
@@ -51,6 +52,11 @@ class Withheld:
     @property
     def target(self) -> str:
         return f"{self.module}:{self.qualname}"
+
+    @property
+    def instructor_only(self) -> bool:
+        """In a file the student library leaves out altogether (:data:`INSTRUCTOR_ONLY`)."""
+        return "/".join(self.module.split(".")[1:]) + ".py" in INSTRUCTOR_ONLY
 
     @property
     def message(self) -> str:
@@ -162,10 +168,10 @@ def write_library(dest: Path, items: list[Withheld], answering: bool = False,
     stubbed, except those whose target is in ``keep`` (an exercise released with its solutions); returns ``dest``."""
     shutil.copytree(PACKAGE, dest / "rlcourse", ignore=IGNORED)
     for relative in INSTRUCTOR_ONLY:
-        (dest / "rlcourse" / relative).unlink()
+        (dest / "rlcourse" / relative).unlink(missing_ok=True)  # already gone from a bundle's library
     by_file: dict[Path, list[Withheld]] = {}
     for item in items:
-        if item.target in keep or str(_module_file(item).relative_to(PACKAGE)) in INSTRUCTOR_ONLY:
+        if item.target in keep or item.instructor_only:
             continue
         by_file.setdefault(_module_file(item), []).append(item)
     for path, group in by_file.items():
@@ -213,6 +219,27 @@ class InstructorOnly(RuntimeError):
     """A public check asked a stripped reference about inputs the bundle has no recorded answer for."""
 
 
+def _jsonable(plain: Any) -> Any:
+    """Wire data (:func:`to_plain`, whose arrays carry raw bytes) as JSON data: bytes become base64."""
+    if type(plain) is bytes:
+        return {"__b64__": base64.b64encode(plain).decode("ascii")}
+    if type(plain) is list:
+        return [_jsonable(x) for x in plain]
+    if type(plain) is dict:
+        return {k: _jsonable(v) for k, v in plain.items()}
+    return plain
+
+
+def _unjsonable(data: Any) -> Any:
+    if type(data) is list:
+        return [_unjsonable(x) for x in data]
+    if type(data) is dict:
+        if data.keys() == {"__b64__"}:
+            return base64.b64decode(data["__b64__"])
+        return {k: _unjsonable(v) for k, v in data.items()}
+    return data
+
+
 def _canonical(obj: Any, depth: int = 0) -> Any:
     """Plain, order-independent data for hashing a call's arguments (arrays, nets, generators, objects)."""
     if depth > 32:
@@ -222,7 +249,7 @@ def _canonical(obj: Any, depth: int = 0) -> Any:
     if type(obj) is dict:
         return ["dict", sorted(([repr(k), _canonical(v, depth + 1)] for k, v in obj.items()), key=str)]
     try:
-        return to_plain(obj)
+        return _jsonable(to_plain(obj))
     except WireError:
         pass
     if isinstance(obj, np.random.Generator):
@@ -263,8 +290,8 @@ def recorded_answer(target: str, message: str, arguments: dict[str, Any]) -> Any
         raise InstructorOnly(f"{target} has no recorded answer for these inputs (the reference is not in the "
                              "student bundle): this check can only be decided by the instructor's grader")
     for name, value in entry.get("mutated", {}).items():
-        arguments[name][...] = from_plain(value)
-    return from_plain(entry["value"])
+        arguments[name][...] = from_plain(_unjsonable(value))
+    return from_plain(_unjsonable(entry["value"]))
 
 
 class CallRecorder:
@@ -281,12 +308,21 @@ class CallRecorder:
             if code is not None and not hasattr(obj, "py_func"):  # compiled kernels run no Python frame
                 self.codes[code] = item.target
         self.table: dict[str, dict] = {}
-        self._open: dict[int, tuple[str, dict[str, np.ndarray]]] = {}
+        self.failed = 0   # calls whose arguments or value could not be recorded (an error here)
+        self.unplain = 0  # calls that returned something that is not plain data
+        self._open: dict[int, tuple[str, dict[str, np.ndarray], dict[str, Any]]] = {}
 
     def _profile(self, frame, event: str, arg: Any) -> None:
         target = self.codes.get(frame.f_code)
         if target is None:
             return
+        try:
+            self._note(target, frame, event, arg)
+        except Exception:  # noqa: BLE001 - a call that cannot be recorded stays the instructor's, never breaks a check
+            self.failed += 1
+            self._open.pop(id(frame), None)
+
+    def _note(self, target: str, frame, event: str, arg: Any) -> None:
         if event == "call":
             arguments = dict(frame.f_locals)
             arrays = {k: v.copy() for k, v in arguments.items() if type(v) is np.ndarray}
@@ -294,10 +330,11 @@ class CallRecorder:
         elif event == "return" and id(frame) in self._open:
             key, before, arguments = self._open.pop(id(frame))
             try:
-                entry = {"value": to_plain(arg)}
+                entry = {"value": _jsonable(to_plain(arg))}
             except WireError:
-                return  # not plain data (a torch graph, an object): such a call stays the instructor's
-            changed = {k: to_plain(arguments[k]) for k, v in before.items()
+                self.unplain += 1  # not plain data (a torch graph, an object): such a call stays the instructor's
+                return
+            changed = {k: _jsonable(to_plain(arguments[k])) for k, v in before.items()
                        if v.shape != arguments[k].shape or not np.array_equal(v, arguments[k], equal_nan=True)}
             if changed:
                 entry["mutated"] = changed

@@ -82,16 +82,12 @@ def _walk(body, prefix=""):
                 yield from _walk(node.body, f"{prefix}{node.name}.")
 
 
-def in_library(item: Withheld) -> bool:
-    return "/".join(item.module.split(".")[1:]) + ".py" not in INSTRUCTOR_ONLY
-
-
 def test_instructor_only_files_are_left_out(library):
     assert INSTRUCTOR_ONLY and not [f for f in INSTRUCTOR_ONLY if (library / "rlcourse" / f).exists()]
 
 
 def test_every_withheld_object_is_a_stub_that_says_what_it_is(course, library):
-    for item in filter(in_library, withheld(course)):
+    for item in (i for i in withheld(course) if not i.instructor_only):
         node = _defined(library, item)
         functions = [n for n in node.body if isinstance(n, ast.FunctionDef)] if isinstance(node, ast.ClassDef) \
             else [node]
@@ -103,7 +99,7 @@ def test_every_withheld_object_is_a_stub_that_says_what_it_is(course, library):
 
 
 def test_signatures_are_kept(course, library):
-    for item in filter(in_library, withheld(course)):
+    for item in (i for i in withheld(course) if not i.instructor_only):
         original = importlib.import_module(item.module)
         for part in item.qualname.split("."):
             original = getattr(original, part)

@@ -62,7 +62,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_build(args: argparse.Namespace) -> int:
     from rlcourse import build
 
-    return build.main(args.what, check=args.check, out=Path(args.out) if args.out else None)
+    return build.main(args.what, check=args.check, out=Path(args.out) if args.out else None,
+                      exercises=args.exercises, with_solutions=args.with_solutions or [],
+                      lectures_from=Path(args.lectures_from) if args.lectures_from else None, force=args.force)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -185,6 +187,14 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--standard-only", action="store_true",
                    help="only the standard mistakes: constant, zero and input-echoing answers must earn 0")
     v.set_defaults(fn=cmd_validate)
+    b.add_argument("--exercises", nargs="+", metavar="EXERCISE",
+                   help="release: only these exercises (the ones released so far; default all)")
+    b.add_argument("--with-solutions", nargs="+", metavar="EXERCISE",
+                   help="release: add these exercises' solutions, and their references, after the deadline")
+    b.add_argument("--lectures-from", metavar="DIR",
+                   help="release: executed lectures to ship (default build/lectures/ when current, else executed now)")
+    b.add_argument("--force", action="store_true",
+                   help="release: replace a non-empty --out folder that `rlcourse build release` did not make")
 
     b = sub.add_parser("build", help="exercises | solutions | lectures | release")
     b.add_argument("what", choices=["exercises", "solutions", "lectures", "release"])

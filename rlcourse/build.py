@@ -186,8 +186,8 @@ def build_release(course: Course, out: Path, *, exercises: list[str] | None = No
     if set(with_solutions) - set(released):
         raise SystemExit(f"--with-solutions {' '.join(sorted(set(with_solutions) - set(released)))}: "
                          "not among the released exercises")
-    lectures = executed_lectures(course, lectures_from)
     prepare_out(out, force)
+    lectures = executed_lectures(course, lectures_from)
     root = course.root
     items = withheld(course)
     owners = {item.target: {ex.id for ex in course.exercises if item.target in ex.withhold} for item in items}

@@ -1,9 +1,11 @@
 """Builds: exercises/ is current and deterministic; committed notebooks carry no outputs; the student
-release holds no solutions and no hidden checks."""
+release's parts (its folder, its manifest, its public checks and the recorded answers its stubs give in the
+checker only). The bundle as a whole: tests/test_release.py."""
 from __future__ import annotations
 
 import json
 import subprocess
+import sys
 
 from conftest import ROOT, rlcourse_cli
 
@@ -29,34 +31,122 @@ def test_committed_notebooks_have_no_outputs():
     assert dirty == [], f"clear the outputs of {dirty} (jupyter nbconvert --clear-output --inplace)"
 
 
-def solution_regions(nb: dict) -> list[str]:
-    regions = []
-    for cell in nb["cells"]:
-        src = "".join(cell["source"])
-        if "### BEGIN SOLUTION" in src:
-            body = src.split("### BEGIN SOLUTION", 1)[1].split("### END SOLUTION", 1)[0]
-            regions += [line.strip() for line in body.splitlines() if len(line.strip()) > 12]
-        elif cell.get("metadata", {}).get("nbgrader", {}).get("solution") and cell["cell_type"] == "markdown":
-            regions.append(src.strip()[:80])
-    return regions
+def test_release_refuses_a_folder_it_did_not_make(tmp_path):
+    mine = tmp_path / "thesis"
+    mine.mkdir()
+    (mine / "chapter1.tex").write_text("months of work")
+    out = rlcourse_cli("build", "release", "--out", str(mine), "--exercises", "ex1")
+    assert out.returncode != 0 and "was not made by `rlcourse build release`" in out.stderr
+    assert "--force" in out.stderr and (mine / "chapter1.tex").read_text() == "months of work"
 
 
-def test_release_bundle_leaks_no_solution_and_no_hidden_check(tmp_path, course):
-    out = rlcourse_cli("build", "release", "--out", str(tmp_path / "bundle"))
-    assert out.returncode == 0, out.stderr
-    bundle = tmp_path / "bundle"
-    assert (bundle / "exercises/ex1/ex1.ipynb").is_file() and (bundle / "autograder/ex1/public.py").is_file()
-    assert not (bundle / "solutions").exists()
-    files = [p for p in bundle.rglob("*") if p.is_file()]
-    assert not [p for p in files if p.name == "hidden.py" or "mistakes" in p.parts]
-    text = "\n".join(p.read_text(errors="ignore") for p in files)
-    # The library itself is released by design (DESIGN.md: the references live in the library, and the
-    # lectures call them); what must not leak is the exercises' own solution text, and the hidden checks.
-    outside_library = "\n".join(p.read_text(errors="ignore") for p in files if "rlcourse" not in p.relative_to(bundle).parts[:1])
-    for ex in course.exercises:
-        for line in solution_regions(json.loads(ex.source.read_text())):
-            assert line not in outside_library, f"solution line leaked into the bundle: {line!r}"
-        hidden = (ex.checks_dir / "hidden.py").read_text()
-        for line in hidden.splitlines():
-            if line.startswith("def ") or line.startswith("@check"):
-                assert line not in text, f"hidden check leaked: {line!r}"
+def test_release_replaces_its_own_bundle_or_a_forced_folder(tmp_path):
+    from rlcourse.build import MARKER, prepare_out
+
+    ours, forced = tmp_path / "ours", tmp_path / "forced"
+    for folder in (ours, forced):
+        folder.mkdir()
+        (folder / "old").write_text("x")
+    (ours / MARKER).write_text("{}")
+    prepare_out(ours, force=False)
+    prepare_out(forced, force=True)
+    assert list(ours.iterdir()) == [] and list(forced.iterdir()) == []
+
+
+def test_the_public_checks_load_the_recorded_answers_first():
+    from rlcourse.build import RECORDED_PROLOGUE, _with_prologue
+
+    source = '"""Doc."""\nfrom __future__ import annotations\n\nimport numpy as np\n'
+    out = _with_prologue(source)
+    assert out.startswith('"""Doc."""\nfrom __future__ import annotations\n' + RECORDED_PROLOGUE)
+    assert out.endswith("\nimport numpy as np\n")
+    compile(out, "public.py", "exec")
+
+
+def test_a_release_of_some_exercises_has_a_manifest_of_those(tmp_path, course):
+    from rlcourse.build import _manifest_for
+    from rlcourse.course import load
+
+    (tmp_path / "course.toml").write_text(_manifest_for(course, ["ex1", "ex5"]))
+    released = load(tmp_path, check_notebooks=False)
+    assert [ex.id for ex in released.exercises] == ["ex1", "ex5"]
+    assert released.exercise("ex5") == course.exercise("ex5") and len(released.lectures) == len(course.lectures)
+
+
+RECORDING = """
+import json, os, sys
+import numpy as np
+sys.path.insert(0, {library!r})
+import rlcourse
+assert rlcourse.__file__.startswith({library!r})
+from rlcourse.features import rbf_features
+from rlcourse.studentlib import InstructorOnly, use_recorded_answers
+s, c, w = np.array([0.1, 0.02]), np.array([[0.0, 0.0], [0.5, 0.01]]), np.array([0.3, 0.02])
+try:
+    rbf_features(s, c, w)
+except NotImplementedError as exc:
+    print("before loading:", exc)
+use_recorded_answers({table!r})
+print("recorded:", json.dumps(rbf_features(s, c, w).tolist()))
+try:
+    rbf_features(s + 1, c, w)
+except InstructorOnly as exc:
+    print("other inputs:", exc)
+pid = os.fork()
+if pid == 0:
+    try:
+        rbf_features(s, c, w)
+    except NotImplementedError as exc:
+        print("forked:", exc, flush=True)
+    os._exit(0)
+os.waitpid(pid, 0)
+"""
+
+
+def test_stripped_references_answer_recorded_calls_in_the_checker_only(tmp_path, course):
+    """The bundle's stubs: the reference's recorded value in the checker that loaded the table, a clear
+    'instructor only' for other inputs, NotImplementedError before loading and in any other process."""
+    import numpy as np
+
+    from rlcourse.features import rbf_features
+    from rlcourse.studentlib import CallRecorder, withheld, write_library
+
+    s, c, w = np.array([0.1, 0.02]), np.array([[0.0, 0.0], [0.5, 0.01]]), np.array([0.3, 0.02])
+    with CallRecorder(withheld(course)) as recorder:
+        want = rbf_features(s, c, w)
+    assert recorder.failed == 0 and len(recorder.table) == 2  # rbf_features and the twin it calls
+    table = tmp_path / "recorded.json"
+    table.write_text(json.dumps(recorder.table))
+    library = write_library(tmp_path / "lib", withheld(course), answering=True)
+    proc = subprocess.run([sys.executable, "-c", RECORDING.format(library=str(library), table=str(table))],
+                          cwd="/", capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    lines = dict(line.split(": ", 1) for line in proc.stdout.splitlines())
+    assert lines["before loading"] == "rbf_features is an exercise answer (ex1 q1): it is not in the student library"
+    assert np.array_equal(json.loads(lines["recorded"]), want)
+    assert "can only be decided by the instructor's grader" in lines["other inputs"]
+    assert lines["forked"] == lines["before loading"]
+
+
+def test_a_reference_that_changes_its_argument_is_replayed_with_the_change(tmp_path, monkeypatch):
+    import numpy as np
+
+    from rlcourse import studentlib
+
+    item = studentlib.Withheld("tests.test_build", "_in_place", "ex9", "q1")
+    recorder = studentlib.CallRecorder([])
+    recorder.codes[_in_place.__code__] = item.target
+    with recorder:
+        _in_place(np.zeros(3), 2.0)
+    assert len(recorder.table) == 1
+    (tmp_path / "recorded.json").write_text(json.dumps(recorder.table))
+    monkeypatch.setattr(studentlib, "_TABLE", {})
+    monkeypatch.setattr(studentlib, "_CHECKER_PID", [])
+    studentlib.use_recorded_answers(tmp_path / "recorded.json")
+    b = np.zeros(3)
+    assert studentlib.recorded_answer(item.target, item.message, {"a": b, "value": 2.0}) is None
+    assert b.tolist() == [2.0, 2.0, 2.0]
+
+
+def _in_place(a, value):
+    a[:] = value

@@ -4,8 +4,18 @@ Used by `rlcourse build exercises` and by instructors directly, e.g.
     nbgrader generate_assignment ex1 --config autograder/nbgrader_config.py
     nbgrader autograde ex1 --config autograder/nbgrader_config.py
 Working files (gradebook, submitted/, autograded/, feedback/) live under build/nbgrader/.
+
+Autograde executes nothing: its Execute step is replaced by the course's grading engine (EngineGrades),
+which grades the submitted file in isolated processes, hidden checks included, and writes each test
+cell's output so that nbgrader records the engine's points (the same as `rlcourse grade`).
 """
 import os
+
+from nbconvert.preprocessors import ClearMetadataPreprocessor
+from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, IgnorePattern, LimitOutput,
+                                    SaveAutoGrades)
+
+from rlcourse.grading.nbgrader_autograde import EngineGrades
 
 c = get_config()  # noqa: F821 (provided by nbgrader when it loads this file)
 
@@ -25,6 +35,8 @@ c.CourseDirectory.ignore = [".ipynb_checkpoints", "*.pyc", "__pycache__"]
 
 c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
 c.ClearSolutions.text_stub = "YOUR ANSWER HERE"
-c.ExecutePreprocessor.timeout = 600        # whole cells; each question has its own limit in course.toml
-c.Execute.timeout = 600
+c.Execute.timeout = 600  # `nbgrader validate` only (each question has its own limit in course.toml)
 c.GenerateAssignment.create_assignment = True
+# nbgrader's default list with Execute (a kernel running the submission) replaced by the grading engine
+c.Autograde.autograde_preprocessors = [EngineGrades, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
+                                       SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]

@@ -1,4 +1,5 @@
-"""``check("q2")`` inside a running exercise notebook, and inside nbgrader's autograder test cells.
+"""``check("q2")`` inside a running exercise notebook (``nbgrader autograde`` does not run it: the course's
+configuration writes the test cells' outputs from the engine, :mod:`rlcourse.grading.nbgrader_autograde`).
 
 It grades the notebook's saved file with the same engine as ``rlcourse check`` (so both give the same
 points for the same notebook), and warns when what ran in the kernel differs from what is saved.
@@ -59,13 +60,7 @@ def unsaved_functions(functions: tuple[str, ...], saved_answers: list[dict]) -> 
 
 
 def check(question: str, hidden: bool | None = None) -> float:
-    """Grade ``question`` of this notebook, print its line, return its points.
-
-    Hidden checks run when asked, and by default under ``nbgrader autograde`` (which sets
-    NBGRADER_EXECUTION=autograde), so that the autograder's points are ``rlcourse grade``'s points.
-    """
-    if hidden is None:
-        hidden = os.environ.get("NBGRADER_EXECUTION") == "autograde"
+    """Grade ``question`` of this notebook, print its line, return its points (hidden checks when asked)."""
     from rlcourse.grading.engine import grade_notebook
     from rlcourse.grading.report import question_line
 
@@ -81,7 +76,8 @@ def check(question: str, hidden: bool | None = None) -> float:
             if stale:
                 print(f"Note: {', '.join(stale)} in the saved {path.name} differs from what you ran; "
                       "save the notebook (Ctrl-S) and run check again to grade your latest code.")
-            result = grade_notebook(exercise.id, path, hidden=hidden, questions=[question], course=course)
+            result = grade_notebook(exercise.id, path, hidden=bool(hidden), questions=[question], course=course,
+                                    isolation="preferred")  # a preview: jailed where the machine allows
         except (NotebookError, CourseError) as exc:
             print(f"Question {question}: cannot be graded — {exc}")
             return 0.0

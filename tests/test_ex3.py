@@ -12,7 +12,7 @@ from conftest import ROOT
 
 from rlcourse.backgammon import check as learning
 from rlcourse.backgammon.board import initial_board
-from rlcourse.backgammon.encoding import encode
+from rlcourse.backgammon.encoding import encode, encode_batch
 from rlcourse.backgammon.train import train_self_play
 from rlcourse.backgammon.vnet import VNet, choose_move, td_delta, td_lambda_update
 from rlcourse.grading import probes
@@ -72,12 +72,16 @@ def test_an_encoding_off_by_one_unit_is_caught():
         learning.learning_check(learning.LocalPieces(encode=off_over_two), TINY)
 
 
-def test_td_gammon_step_returns_the_raw_values():
+def test_td_gammon_move_returns_the_raw_values():
+    net = VNet(5, seed=0)
     boards = np.stack([initial_board()] * 3)
-    got = learning.td_gammon_step(encode, td_delta, td_lambda_update, None, boards, [0, 1, 1])
+    got = learning.td_gammon_move(encode, td_delta, td_lambda_update, choose_move, net.params, None, boards,
+                                  [0, 1, 1], 0)
     assert got["delta"] is None and got["update"] is None and got["encodings"].shape == (3, 198)
-    ragged = learning.td_gammon_step(lambda b, p: np.zeros(p + 1), td_delta, td_lambda_update, None, boards, [0, 1, 1])
-    assert isinstance(ragged["encodings"], list) and len(ragged["encodings"]) == 3
+    assert got["choice"] == choose_move(net.value(encode_batch(boards[1:], 1)), 0)
+    ragged = learning.td_gammon_move(lambda b, p: np.zeros(p + 1), td_delta, td_lambda_update, _constant,
+                                     net.params, None, boards, [0, 1, 1], 0)
+    assert isinstance(ragged["encodings"], list) and len(ragged["encodings"]) == 3 and ragged["choice"] is None
 
 
 def test_td_lambda_call_shows_what_the_call_left_in_its_inputs():

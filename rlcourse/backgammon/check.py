@@ -5,15 +5,16 @@ Everything that decides the points runs here, in the checker: the games (board, 
 afterstates), the network's parameters θ and the traces e (float32, laid out as
 :class:`~rlcourse.backgammon.vnet.VNet`), V and ∇V (the library's forward pass and backpropagation),
 the evaluation against :class:`~rlcourse.backgammon.agents.RandomAgent`, the threshold and the verdict.
-The student's process only answers calls, two per move (:class:`StudentPieces`):
-
-1. ``choose_move(V, player)`` over the values of the legal afterstates;
-2. :func:`td_gammon_step`, a mechanical probe: ``td_delta`` of the move just made, ``td_lambda_update``
-   with that δ (θ, e and ∇V(s) sent from here), then ``encode`` of each afterstate of the next move.
+The student's process only answers one call a move (:class:`StudentPieces`), the mechanical probe
+:func:`td_gammon_move`: ``td_delta`` of the move just made, ``td_lambda_update`` with that δ (θ, e and
+∇V(s) sent from here), ``encode`` of each afterstate of the next move, and ``choose_move`` over their
+values under the new θ. One round trip is the least a move can cost: the next afterstates depend on the
+choice, the choice on θ after the update.
 
 Each value that comes back is compared with the reference on the same input before it is used
-(:func:`play_game`), so the net is trained by the student's values, and a wrong one ends the check with
-a :class:`Disagreement` naming the function, the input, what was expected and what came back.
+(:func:`play_game`; V is recomputed here, the choice must be greedy for it), so the net is trained by the
+student's values, and a wrong one ends the check with a :class:`Disagreement` naming the function, the
+input, what was expected and what came back.
 
 One move, with s the position before it and s' the chosen afterstate (on-line TD(λ), Tesauro 1995)::
 
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
@@ -70,38 +72,55 @@ class Disagreement(Exception):
 
 # ---------------------------------------------------------------- the student's side (mechanical probe)
 
-def td_gammon_step(encode: Callable, td_delta: Callable, td_lambda_update: Callable, td: dict | None,
-                   boards: np.ndarray, players: list) -> dict:
-    """The calls of one move that need nothing from the checker in between, in the student's process:
-    ``delta = td_delta(v, v_next, outcome, terminated)`` and ``td_lambda_update(params, traces, grads, delta,
-    alpha, gamma, lam)`` for the move just made (``td``; ``None`` at the start of a game), then
-    ``encode(board, player)`` for each row of ``boards``. Returns the raw return values (the encodings
-    stacked into one array when they are arrays of one shape); the checker validates them."""
-    delta = update = None
+def td_gammon_move(encode: Callable, td_delta: Callable, td_lambda_update: Callable, choose_move: Callable,
+                   params: list, td: dict | None, boards: np.ndarray, players: list, mover: int) -> dict:
+    """The student's calls of one move, chained in the student's process (one round trip a move):
+
+    1. for the move just made (``td``; ``None`` at the start of a game)
+       ``delta = td_delta(v, v_next, outcome, terminated)`` and
+       ``params = td_lambda_update(params, traces, grads, delta, alpha, gamma, lam)[0]``;
+    2. ``encode(board, player)`` for each row of ``boards``;
+    3. when ``mover`` is not None, ``choose_move(V, mover)`` over the values V of the afterstates (the rows
+       of ``boards`` whose player is ``1 - mover``) under the new ``params``: V(x) = σ(w₂·σ(W₁x + b₁) + b₂).
+
+    Returns the raw return values (the encodings stacked into one array when they are arrays of one shape).
+    Nothing here is trusted: the checker compares δ, the update and the encodings with the reference,
+    recomputes V itself and accepts the choice only if it is greedy for those V."""
+    delta = update = choice = None
     if td is not None:
         delta = td_delta(td["v"], td["v_next"], td["outcome"], td["terminated"])
-        update = td_lambda_update(td["params"], td["traces"], td["grads"], delta, td["alpha"], td["gamma"],
-                                  td["lam"])
+        update = td_lambda_update(params, td["traces"], td["grads"], delta, td["alpha"], td["gamma"], td["lam"])
     encodings = [encode(board, player) for board, player in zip(boards, players)]
     if encodings and all(type(x) is np.ndarray and x.shape == encodings[0].shape for x in encodings):
         encodings = np.stack(encodings)
-    return {"delta": delta, "update": update, "encodings": encodings}
+    if mover is not None:
+        values = _values(update if td is not None else (params,), encodings, np.asarray(players) == 1 - mover)
+        if values is not None:
+            choice = choose_move(values, mover)
+    return {"delta": delta, "update": update, "encodings": encodings, "choice": choice}
+
+
+def _values(update: Any, encodings: Any, rows: np.ndarray) -> np.ndarray | None:
+    """V of ``encodings[rows]`` under ``update[0]`` = [W1, b1, w2, b2], float32; None if they do not fit
+    (the checker then says which of the student's values was wrong)."""
+    try:
+        net = SimpleNamespace(params=[np.asarray(p, dtype=np.float32) for p in update[0]])
+        return VNet.forward(net, np.asarray(encodings, dtype=np.float32)[rows])[1]
+    except Exception:
+        return None
 
 
 class StudentPieces:
-    """The student's four functions over the wire: ``choose_move`` and one :func:`td_gammon_step` a move."""
+    """The student's four functions over the wire: one :func:`td_gammon_move` a move."""
 
     def __init__(self, student):
         from rlcourse.grading.wire import student_ref
 
         self.student = student
-        self.refs = [student_ref(name) for name in ("encode", "td_delta", "td_lambda_update")]
+        self.refs = [student_ref(name) for name in ("encode", "td_delta", "td_lambda_update", "choose_move")]
 
-    def choose(self, values: np.ndarray, player: int) -> Any:
-        return self.student.choose_move(values, player)
-
-    def step(self, td: dict | None, boards: list, players: list) -> dict:
-        return self.student.run("rlcourse.backgammon.check:td_gammon_step", *self.refs, td, boards, players)
+    def move(self, *args) -> dict:
+        return self.student.run("rlcourse.backgammon.check:td_gammon_move", *self.refs, *args)
 
 
 class LocalPieces:
@@ -109,11 +128,10 @@ class LocalPieces:
 
     def __init__(self, encode: Callable | None = None, td_delta: Callable = td_delta,
                  td_lambda_update: Callable = td_lambda_update, choose_move: Callable = choose_move):
-        self.encode = encode or _reference_encode
-        self.td_delta, self.td_lambda_update, self.choose = td_delta, td_lambda_update, choose_move
+        self.functions = (encode or _reference_encode, td_delta, td_lambda_update, choose_move)
 
-    def step(self, td: dict | None, boards: list, players: list) -> dict:
-        return td_gammon_step(self.encode, self.td_delta, self.td_lambda_update, td, boards, players)
+    def move(self, *args) -> dict:
+        return td_gammon_move(*self.functions, *args)
 
 
 def _reference_encode(board: np.ndarray, player: int) -> np.ndarray:
@@ -203,14 +221,17 @@ def _checked_encodings(got: Any, boards: np.ndarray, players: list, where: str) 
 
 
 def _checked_choice(got: Any, values: np.ndarray, player: int, where: str) -> int:
+    """The student's choice, if greedy for the checker's ``values`` (a tie within float32 rounding, 1e-6,
+    between the student's process and this one may go either way)."""
     want = choose_move(values, player)
-    if as_index(got) != want:
-        raise Disagreement("choose_move", f"choose_move({np.round(values.astype(float), 4).tolist()}, player={player})",
-                           want, got, where)
-    return want
+    k = as_index(got)
+    if k is None or not 0 <= k < len(values) or abs(float(values[k]) - float(values[want])) > 1e-6:
+        raise Disagreement("choose_move", f"choose_move({np.round(values.astype(float), 4).tolist()}, "
+                                          f"player={player})", want, got, where)
+    return k
 
 
-def _checked_td(got: dict, td: dict, where: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def _checked_td(got: dict, params: list, td: dict, where: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The student's δ and (new_params, new_traces), each compared with the reference on the same input."""
     args = (td["v"], td["v_next"], td["outcome"], td["terminated"])
     want_delta = td_delta(*args)
@@ -218,11 +239,11 @@ def _checked_td(got: dict, td: dict, where: str) -> tuple[list[np.ndarray], list
     if delta is None or not np.isclose(delta, want_delta, rtol=1e-5, atol=1e-6):
         raise Disagreement("td_delta", "td_delta({:.6g}, {:.6g}, {}, {})".format(*args), want_delta, got["delta"],
                            where)
-    want_p, want_e = td_lambda_update(td["params"], td["traces"], td["grads"], want_delta, td["alpha"],
+    want_p, want_e = td_lambda_update(params, td["traces"], td["grads"], want_delta, td["alpha"],
                                       td["gamma"], td["lam"])
     call = (f"td_lambda_update(params, traces, grads, delta={want_delta:.6g}, alpha={td['alpha']}, "
             f"gamma={td['gamma']}, lam={td['lam']}) with the net's arrays of shapes "
-            f"{[p.shape for p in td['params']]}")
+            f"{[p.shape for p in params]}")
     update = got["update"]
     pair = update if isinstance(update, (list, tuple)) and len(update) == 2 else (None, None)
     params, traces = _as_arrays(pair[0], want_p), _as_arrays(pair[1], want_e)
@@ -236,37 +257,37 @@ def _checked_td(got: dict, td: dict, where: str) -> tuple[list[np.ndarray], list
 def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG, where: str = "") -> tuple[int, int]:
     """One self-play game driven by ``pieces``, ``net.theta`` updated after every move; returns (winner, plies).
 
-    The dice follow :func:`rlcourse.backgammon.train.train_self_play` (same ``rng`` calls)."""
+    The dice follow :func:`rlcourse.backgammon.train.train_self_play` (the same ``rng`` calls), and so does
+    the order of the computations: V(s') is the value computed for the move choice, before this move's update."""
     state = initial_board()
     player, dice = opening_roll(rng)
     rolls = rng.integers(1, 7, size=(512, 2))
     traces = [np.zeros_like(p) for p in net.params]
     A = afterstates_fast(state, dice, player)
     boards, players = np.concatenate([state[None].astype(np.int8), A]), [player] + [1 - player] * len(A)
-    X = _checked_encodings(pieces.step(None, boards, players)["encodings"], boards, players,
-                           f"{where}, the start")
+    got = pieces.move([p.copy() for p in net.params], None, boards, players, player)
+    X = _checked_encodings(got["encodings"], boards, players, f"{where}, the start")
     h, v = _forward(net, X[:1])
     x, h, v, X = X[0], h[0], float(v[0]), X[1:]
     for ply in range(100000):
         at = f"{where}, move {ply + 1}"
         Hs, V = _forward(net, X)
-        k = _checked_choice(pieces.choose(V, player), V, player, at)
+        k = _checked_choice(got["choice"], V, player, at)
         nxt = A[k]
         done_0, done_1 = nxt.max() <= 0, nxt.min() >= 0
         terminated = bool(done_0 or done_1)
         td = {"v": v, "v_next": float(V[k]), "outcome": 1.0 if done_0 else 0.0, "terminated": terminated,
-              "params": [p.copy() for p in net.params], "traces": traces,
-              "grads": _shaped_like(net.grad_from(x, h, v), net.params),
+              "traces": traces, "grads": _shaped_like(net.grad_from(x, h, v), net.params),
               "alpha": cfg.alpha, "gamma": cfg.gamma, "lam": cfg.lam}
-        boards, players = np.empty((0, 26), dtype=np.int8), []
+        params = [p.copy() for p in net.params]
+        boards, players, mover = np.empty((0, 26), dtype=np.int8), [], None
         if not terminated:
             state, player = nxt, 1 - player
             dice = (int(rolls[ply % 512, 0]), int(rolls[ply % 512, 1]))
             A = afterstates_fast(state, dice, player)
-            boards, players = A, [1 - player] * len(A)
-        got = pieces.step(td, boards, players)
-        params, traces = _checked_td(got, td, at)
-        net.params = params
+            boards, players, mover = A, [1 - player] * len(A), player
+        got = pieces.move(params, td, boards, players, mover)
+        net.params, traces = _checked_td(got, params, td, at)
         if terminated:
             return (0 if done_0 else 1), ply + 1
         x, h, v = X[k], Hs[k], float(V[k])

@@ -1,40 +1,234 @@
 """``rlcourse grade exN SUBMISSIONS``: grade a class, laid out as nbgrader's ``submitted/<student>/exN.ipynb``
 (or ``submitted/<student>/exN/exN.ipynb``), with public and hidden checks.
 
-Writes, under ``--out`` (default ``build/grades/exN``):
-  ``<student>.json``      the full result, keyed by the submission's SHA-256 and the grader's
+Writes, under ``--out`` (default ``build/grades/exN``), each file atomically (a temporary file, then a rename):
+  ``<student>.json``      the full result, keyed by the submission's SHA-256 and the grader's, signed
   ``grades.csv``          student, q1 … qk, total — ready for an LMS upload
-  ``feedback/<student>.md``  per-question points, verdicts and messages (hidden checks by name and message only)
-and the points into nbgrader's gradebook (``--gradebook``). Submissions are only read. A second run grades only
-new or changed submissions (or all of them after the checks changed); ``--force`` regrades everything.
+  ``feedback/<student>.md``  per-question points, verdicts and messages (hidden checks by name and message only),
+                          addressed to the student: what the student's code produced is quoted, never rendered
+and the points into nbgrader's gradebook (``--gradebook``).
+
+Submissions are only read, as regular files (never through a symbolic link, never a FIFO or a device, at most
+:data:`~rlcourse.grading.notebook.MAX_NOTEBOOK_BYTES`), and graded from a private copy of the bytes read.
+A second run grades only new or changed submissions (or all of them after the checks changed); a cached
+``<student>.json`` is reused only when its HMAC verifies under the key in ``OUT/.grader-key`` (made 0600 by the
+grader), so a result nobody but the grader wrote is never kept; ``--force`` regrades everything.
 One submission that cannot be graded costs that submission only; the summary says which need a look.
 """
 from __future__ import annotations
 
 import csv
 import hashlib
+import hmac
+import io
 import json
+import os
+import re
+import secrets
+import stat
 import sys
+import tempfile
+import unicodedata
 from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
 from rlcourse.course import Course, Exercise
 from rlcourse.course import load as load_course
-from rlcourse.grading.engine import grade_notebook
-from rlcourse.grading.notebook import NotebookError
+from rlcourse.grading.engine import grade_notebook, isolation_problem
+from rlcourse.grading.notebook import NotebookError, check_belongs, parse_notebook, read_regular
 
 LOOK_VERDICTS = ("error", "timeout", "memory")
+KEY_FILE = ".grader-key"
+KEY_BYTES = 32
+STUDENT_NAME = re.compile(r"\w[\w.@+-]{0,99}")  # a safe file name: no separator, no leading dot or sign
+TEXT_CAP = 400       # characters of a message quoted in feedback
+LISTED = 8           # names listed when a folder does not hold the notebook
+_DIR_FLAGS = os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | os.O_CLOEXEC
+_ABSOLUTE_PATH = re.compile(r"(?<![\w.~/:])(?:/[^\s/'\"`:]+)+/([^\s/'\"`:]+)")
+GRADER_FAULT = ("the grader could not grade this notebook (a fault on the course's side, not in your work); "
+                "your instructor has been told and will grade it again")
 
 
-def find_submission(student_dir: Path, ex: Exercise) -> Path:
-    for candidate in (student_dir / ex.notebook, student_dir / ex.id / ex.notebook):
-        if candidate.is_file():
-            return candidate
-    return student_dir / ex.notebook
+# ---------------------------------------------------------------- reading the class
+
+@dataclass(frozen=True)
+class Submission:
+    """One student's notebook as read: a private copy of its bytes, or why it cannot be graded."""
+    student: str
+    copy: Path | None
+    sha256: str
+    problem: str = ""
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else "missing"
+def layout_problem(submissions: Path, ex: Exercise) -> str:
+    """Why ``submissions`` is not a folder of student folders (empty when it is one)."""
+    expected = (f"rlcourse grade expects one folder per student: {submissions}/<student>/{ex.notebook} "
+                f"(or {submissions}/<student>/{ex.id}/{ex.notebook})")
+    with os.scandir(submissions) as entries:
+        names = sorted(e.name for e in entries if not e.name.startswith("."))
+    if any((submissions / n).is_dir() for n in names):
+        return ""
+    notebooks = [n for n in names if n.endswith(".ipynb")]
+    if notebooks:
+        shown = ", ".join(repr(n) for n in notebooks[:LISTED]) + (", …" if len(notebooks) > LISTED else "")
+        return (f"{submissions} holds notebooks at its top level ({shown}) and no student folder; {expected}: "
+                f"move each notebook into a folder named after its student")
+    return f"{submissions} holds no student folder; {expected}"
+
+
+def student_folders(submissions: Path) -> tuple[list[str], list[str]]:
+    """The student folders' names (sorted), and a message for each folder whose name cannot be a student's."""
+    students, refused = [], []
+    with os.scandir(submissions) as entries:
+        for entry in sorted(entries, key=lambda e: e.name):
+            if entry.name.startswith(".") or not entry.is_dir():  # hidden folders and stray files
+                continue
+            if STUDENT_NAME.fullmatch(entry.name):
+                students.append(entry.name)
+            else:
+                refused.append(f"folder {entry.name!r}: a student's folder name is the student's id and must be a "
+                               "safe file name (letters, digits, '_', '.', '-', '@', '+'; no "
+                               "leading '.', '-' or '+'); rename it and run again")
+    return students, refused
+
+
+def _is_link(name: str, dir_fd: int | None) -> bool:
+    try:
+        return stat.S_ISLNK(os.lstat(name, dir_fd=dir_fd).st_mode)
+    except OSError:
+        return False
+
+
+def _open_folder(name: str, dir_fd: int | None, shown: str) -> int:
+    try:
+        return os.open(name, _DIR_FLAGS, dir_fd=dir_fd)
+    except OSError as exc:
+        what = "a symbolic link" if _is_link(name, dir_fd) else f"not a folder ({exc.strerror})"
+        raise NotebookError(f"{shown} is {what}; submit a folder holding the notebook file itself") from None
+
+
+def _not_found(folder: str, ex: Exercise, names: list[str]) -> NotebookError:
+    if not names:
+        return NotebookError(f"your submission folder {folder}/ is empty: no {ex.notebook} was submitted")
+    shown = ", ".join(repr(n) for n in sorted(names)[:LISTED]) + (", …" if len(names) > LISTED else "")
+    return NotebookError(f"there is no {ex.notebook} in your submission folder {folder}/; it holds {shown}. "
+                         f"Submit the notebook under the name {ex.notebook}")
+
+
+def _read_in(folder: int, shown: str, ex: Exercise) -> tuple[bytes, str]:
+    """The notebook in the open ``folder`` (or in its ``exN/`` sub-folder) and its name in the class folder."""
+    names = os.listdir(folder)
+    if ex.notebook in names:
+        return read_regular(ex.notebook, f"{shown}/{ex.notebook}", dir_fd=folder, single_name=True), \
+            f"{shown}/{ex.notebook}"
+    if ex.id not in names or "/" in shown:
+        raise _not_found(shown, ex, names)
+    inner = _open_folder(ex.id, folder, f"{shown}/{ex.id}/")
+    try:
+        return _read_in(inner, f"{shown}/{ex.id}", ex)
+    finally:
+        os.close(inner)
+
+
+def read_submission(submissions: Path, student: str, ex: Exercise) -> tuple[bytes, str]:
+    """The bytes of ``student``'s notebook and its name inside the class folder; :class:`NotebookError` when
+    the folder or the notebook is a link, not a regular file, too big, or absent (naming what was found)."""
+    folder = _open_folder(str(submissions / student), None, f"{student}/")
+    try:
+        return _read_in(folder, student, ex)
+    finally:
+        os.close(folder)
+
+
+def take_submission(submissions: Path, student: str, ex: Exercise, private: Path) -> Submission:
+    """Read and check ``student``'s notebook once; grading works on a private copy of exactly these bytes."""
+    try:
+        raw, shown = read_submission(submissions, student, ex)
+    except NotebookError as exc:
+        return Submission(student, None, "unreadable", str(exc))
+    digest = hashlib.sha256(raw).hexdigest()
+    try:
+        check_belongs(parse_notebook(raw, shown), ex.id, shown)
+    except NotebookError as exc:
+        return Submission(student, None, digest, str(exc))
+    copy = private / student / ex.notebook
+    copy.parent.mkdir(mode=0o700)
+    copy.write_bytes(raw)
+    return Submission(student, copy, digest)
+
+
+# ---------------------------------------------------------------- the grader's own files
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename: a reader sees the
+    old file or the new one, never a part; a link planted at ``path`` is replaced, not followed."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _own_key(path: Path) -> bytes | None:
+    """The key at ``path`` if it is the grader's: a regular file of this user, readable by nobody else."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError:
+        return None
+    try:
+        info = os.fstat(fd)
+        private = stat.S_ISREG(info.st_mode) and info.st_uid == os.geteuid() and info.st_mode & 0o077 == 0
+        key = os.read(fd, KEY_BYTES + 1) if private else b""
+    finally:
+        os.close(fd)
+    return key if len(key) == KEY_BYTES else None
+
+
+def grader_secret(out: Path) -> tuple[bytes, str]:
+    """The HMAC key of this output folder (made on first use, mode 0600), and a note when the key found there
+    was not the grader's own and a new one replaced it (every cached result is then regraded)."""
+    path = out / KEY_FILE
+    key = _own_key(path)
+    if key is not None:
+        return key, ""
+    note = "" if not os.path.lexists(path) else (
+        f"{path.name} in the results folder was not the grader's own (a link, another owner, readable by others "
+        "or the wrong size): a new key replaces it, so every cached result is regraded")
+    key = secrets.token_bytes(KEY_BYTES)
+    fd, tmp = tempfile.mkstemp(dir=out, prefix=f"{KEY_FILE}.", suffix=".tmp")  # mkstemp makes it 0600
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(key)
+    os.replace(tmp, path)
+    return key, note
+
+
+def signature(record: dict, key: bytes) -> str:
+    body = json.dumps({k: v for k, v in record.items() if k != "signature"}, sort_keys=True, separators=(",", ":"))
+    return hmac.new(key, body.encode(), hashlib.sha256).hexdigest()
+
+
+def cached_record(out: Path, student: str, key: bytes, submission_sha: str, grader_sha: str) -> tuple[dict | None, str]:
+    """The cached result of ``student`` when it is provably the grader's own and still current, else None and
+    a note when a result was there that this grader did not sign."""
+    path = out / f"{student}.json"
+    if not os.path.lexists(path):
+        return None, ""
+    try:
+        record = json.loads(read_regular(path, path.name))
+    except (NotebookError, ValueError, RecursionError):
+        record = None
+    if not isinstance(record, dict) or not hmac.compare_digest(str(record.get("signature", "")),
+                                                               signature(record, key)):
+        return None, f"{path.name} was not signed by this grader (edited, or written by something else): regraded"
+    current = record.get("submission_sha256") == submission_sha != "unreadable" and \
+        record.get("grader_sha256") == grader_sha
+    return (record, "") if current else (None, "")
 
 
 def grader_key(course: Course, ex: Exercise) -> str:
@@ -45,31 +239,60 @@ def grader_key(course: Course, ex: Exercise) -> str:
     return h.hexdigest()
 
 
-def grade_one(course: Course, ex: Exercise, student: str, path: Path, key: str) -> dict:
-    record = {"student": student, "exercise": ex.id, "submission_sha256": _sha256(path), "grader_sha256": key}
+# ---------------------------------------------------------------- grading and feedback
+
+def grade_one(course: Course, ex: Exercise, sub: Submission, grader_sha: str, isolation: str = "required") -> dict:
+    """The result record of one submission; a problem with it (or a fault of the grader) costs it alone."""
+    record = {"student": sub.student, "exercise": ex.id, "submission_sha256": sub.sha256,
+              "grader_sha256": grader_sha}
+    failed = {"score": 0.0, "max_score": ex.max_score, "questions": []}
+    if sub.problem:
+        return {**record, **failed, "error": sub.problem}
     try:
-        result = grade_notebook(ex.id, path, hidden=True, course=course)
+        result = grade_notebook(ex.id, sub.copy, hidden=True, course=course, isolation=isolation)
     except NotebookError as exc:
-        return {**record, "score": 0.0, "max_score": ex.max_score, "error": str(exc), "questions": []}
+        return {**record, **failed, "error": str(exc)}
     except Exception as exc:  # a grader bug must not cost the rest of the class their grades
-        return {**record, "score": 0.0, "max_score": ex.max_score, "questions": [],
-                "error": f"the grader failed on this submission ({exc!r}); regrade after fixing"}
+        return {**record, **failed, "error": GRADER_FAULT, "grader_error": repr(exc)}
     return {**record, **result.to_dict(with_checks=True)}
 
 
 def needs_a_look(record: dict) -> str:
     if "error" in record:
-        return record["error"]
+        return record.get("grader_error", record["error"])
     odd = [f"{q['id']} {q['verdict']}" for q in record["questions"] if q["verdict"] in LOOK_VERDICTS
            and "not implemented yet" not in q["message"]]
     return ", ".join(odd)
 
 
+def _printable(ch: str) -> str:
+    if ch == "\n":
+        return " ⏎ "
+    return " " if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") else ch
+
+
+def one_line(text: str) -> str:
+    """``text`` without line breaks or control characters (which could forge lines or drive a terminal)."""
+    return "".join(_printable(ch) for ch in text)
+
+
+def quoted(text: str, cap: int = TEXT_CAP) -> str:
+    """``text`` (which may hold what a student's code produced) as one markdown code span: on one line, so it
+    cannot start a header; literal, so no markdown or HTML in it takes effect; at most ``cap`` characters;
+    without the grader's absolute paths (``/a/b/c.py`` becomes ``…/c.py``)."""
+    flat = one_line(_ABSOLUTE_PATH.sub(r"…/\1", text))
+    if len(flat) > cap:
+        flat = f"{flat[:cap]} … ({len(flat) - cap} more characters)"
+    fence = "`" * (max((len(run) for run in re.findall(r"`+", flat)), default=0) + 1)
+    pad = " " if flat.startswith("`") or flat.endswith("`") or not flat.strip() else ""
+    return f"{fence}{pad}{flat}{pad}{fence}"
+
+
 def feedback_markdown(record: dict) -> str:
-    lines = [f"# {record['exercise']} — feedback for {record['student']}", "",
+    lines = [f"# {record['exercise']} — feedback for {quoted(record['student'])}", "",
              f"**Score: {record['score']:g} / {record['max_score']:g}** (autograded)", ""]
     if "error" in record:
-        lines += [f"Your notebook could not be graded: {record['error']}", ""]
+        lines += [f"Your notebook could not be graded: {quoted(record['error'])}", ""]
     for q in record["questions"]:
         if q["verdict"] == "manual":
             lines += [f"## {q['id']}: graded by hand", ""]
@@ -78,16 +301,25 @@ def feedback_markdown(record: dict) -> str:
         for c in q.get("checks", []):
             tag = " (hidden)" if c["hidden"] else ""
             mark = "✓" if c["verdict"] == "pass" else "✗"
-            text = f": {c['message']}" if c["message"] else ""
-            lines.append(f"- {mark} {c['name']}{tag} — {c['verdict']}{text}")
+            text = f": {quoted(c['message'])}" if c["message"] else ""
+            lines.append(f"- {mark} {quoted(c['name'])}{tag} — {c['verdict']}{text}")
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n"
+
+
+def grades_csv(ex: Exercise, records: list[dict]) -> str:
+    questions = [q.id for q in ex.autograded]
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(["student", *questions, "total"])
+    for r in records:
+        points = {q["id"]: q["points"] for q in r["questions"]}
+        writer.writerow([r["student"], *(points.get(q, 0.0) for q in questions), r["score"]])
+    return buffer.getvalue()
 
 
 def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Path) -> Path:
     """Autograded points into nbgrader's gradebook (``work/gradebook.db``), the assignment created by nbgrader."""
-    import tempfile
-
     from nbgrader.api import Gradebook
 
     from rlcourse.build import generate
@@ -109,8 +341,32 @@ def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Pat
     return work / "gradebook.db"
 
 
+# ---------------------------------------------------------------- the command
+
+def _results_folder(out: Path) -> str:
+    """Make ``out`` and ``out/feedback``; why they cannot be the grader's results folder (empty when they can)."""
+    for folder in (out, out / "feedback"):
+        if folder.is_symlink():
+            return f"{folder} is a symbolic link; the grader writes its results only into a folder of its own"
+        folder.mkdir(parents=True, exist_ok=True)
+    return ""
+
+
+def _isolation_refusal(course: Course, isolation: str) -> str:
+    """Grades of record are computed only in the jail: say what is missing, and the way out."""
+    if isolation != "required":
+        return ""
+    missing = isolation_problem(course)
+    return (f"student code cannot be jailed on this machine ({missing}); grade on a Linux machine with "
+            "namespaces (root, or user namespaces enabled), or pass --no-isolation to grade without the jail "
+            "(every result then records \"isolated\": false)") if missing else ""
+
+
 def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, jobs: int = 1,
-                 force: bool = False, gradebook: Path | None = None, progress: bool = True) -> int:
+                 force: bool = False, gradebook: Path | None = None, progress: bool = True,
+                 isolation: str = "required") -> int:
+    """Grade every student folder of ``submissions``. 0: all graded; 1: some folders could not be taken (their
+    names); 2: ``submissions`` is not laid out as a class (nothing graded)."""
     from tqdm.auto import tqdm
 
     course = load_course(check_notebooks=False)
@@ -119,42 +375,53 @@ def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, j
         print(f"error: {submissions} is not a folder of submissions (expected SUBMISSIONS/<student>/"
               f"{ex.notebook})", file=sys.stderr)
         return 2
+    problem = layout_problem(submissions, ex)
     out = out or course.root / "build" / "grades" / ex.id
-    (out / "feedback").mkdir(parents=True, exist_ok=True)
-    key = grader_key(course, ex)
-    students = sorted(p for p in submissions.iterdir() if p.is_dir())
+    problem = problem or _results_folder(out) or _isolation_refusal(course, isolation)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
+    key, key_note = grader_secret(out)
+    # a result graded without the jail is never reused for a grade of record, nor the other way round
+    grader_sha = grader_key(course, ex) + ("" if isolation == "required" else "+no-isolation")
+    students, refused = student_folders(submissions)
     records: dict[str, dict] = {}
-    todo = []
-    for d in students:
-        path = find_submission(d, ex)
-        cached = out / f"{d.name}.json"
-        if not force and cached.is_file():
-            old = json.loads(cached.read_text())
-            if old.get("submission_sha256") == _sha256(path) and old.get("grader_sha256") == key:
-                records[d.name] = old
-                continue
-        todo.append((d.name, path))
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = [pool.submit(grade_one, course, ex, name, path, key) for name, path in todo]
-        for future in tqdm(as_completed(futures), total=len(futures), desc=f"grading {ex.id}",
-                           disable=not progress or not futures):
-            record = future.result()
-            records[record["student"]] = record
-            (out / f"{record['student']}.json").write_text(json.dumps(record, indent=1))
-            (out / "feedback" / f"{record['student']}.md").write_text(feedback_markdown(record))
-    ordered = [records[d.name] for d in students]
-    questions = [q.id for q in ex.autograded]
-    with open(out / "grades.csv", "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["student", *questions, "total"])
-        for r in ordered:
-            points = {q["id"]: q["points"] for q in r["questions"]}
-            writer.writerow([r["student"], *(points.get(q, 0.0) for q in questions), r["score"]])
+    unsigned: list[str] = []
+    with tempfile.TemporaryDirectory(prefix="rlcourse-grade-") as private:
+        todo = []
+        for student in students:
+            sub = take_submission(submissions, student, ex, Path(private))
+            old, note = (None, "") if force else cached_record(out, student, key, sub.sha256, grader_sha)
+            if note:
+                unsigned.append(student)
+            if old is not None:
+                records[student] = old
+            else:
+                todo.append(sub)
+        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+            futures = [pool.submit(grade_one, course, ex, sub, grader_sha, isolation) for sub in todo]
+            for future in tqdm(as_completed(futures), total=len(futures), desc=f"grading {ex.id}",
+                               disable=not progress or not futures):
+                record = future.result()
+                if record["student"] in unsigned:
+                    record["note"] = "the cached result was not signed by this grader: regraded"
+                record["signature"] = signature(record, key)
+                records[record["student"]] = record
+                write_atomic(out / f"{record['student']}.json", json.dumps(record, indent=1))
+                write_atomic(out / "feedback" / f"{record['student']}.md", feedback_markdown(record))
+    ordered = [records[s] for s in students]
+    write_atomic(out / "grades.csv", grades_csv(ex, ordered))
     if gradebook is not None:
         print(f"gradebook: {write_gradebook(course, ex, ordered, gradebook)}")
-    look = [(r["student"], needs_a_look(r)) for r in ordered if needs_a_look(r)]
     print(f"{len(ordered)} submissions: {len(todo)} graded, {len(ordered) - len(todo)} unchanged since the last "
           f"run; results in {out}")
-    for student, why in look:
-        print(f"needs a look: {student}: {why}")
-    return 0
+    if key_note:
+        print(f"note: {key_note}")
+    elif unsigned:
+        print(f"note: {len(unsigned)} cached result(s) were not signed by this grader (edited, or written by "
+              f"something else) and were regraded: {', '.join(unsigned)}")
+    for student, why in [(r["student"], needs_a_look(r)) for r in ordered if needs_a_look(r)]:
+        print(f"needs a look: {student}: {one_line(why)[:2 * TEXT_CAP]}")
+    for message in refused:
+        print(f"not graded: {message}", file=sys.stderr)
+    return 1 if refused else 0

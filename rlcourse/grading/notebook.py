@@ -9,33 +9,145 @@ Only set-up and answer cells run when grading: experiments and plots elsewhere i
 from __future__ import annotations
 
 import ast
+import errno
 import json
+import os
+import stat
 from pathlib import Path
+
+MAX_NOTEBOOK_BYTES = 16 * 2**20   # a notebook with its outputs cleared is far smaller
+_OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+_SAVE_AGAIN = "open it in Jupyter and save it again (or paste your answers into a fresh copy of the exercise)"
 
 
 class NotebookError(ValueError):
     """The notebook itself cannot be graded (missing, not a notebook, another exercise's)."""
 
 
-def read_notebook(path: Path) -> dict:
-    path = Path(path)
-    if not path.exists():
-        raise NotebookError(f"there is no notebook at {path}")
-    if path.is_dir():
-        raise NotebookError(f"{path} is a folder, not a notebook")
-    raw = path.read_bytes()
+def _file_kind(mode: int) -> str:
+    kinds = [(stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISCHR, "a character device"),
+             (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")]
+    return next((kind for test, kind in kinds if test(mode)), "not a regular file")
+
+
+def _too_big(name: str, size: int, limit: int) -> NotebookError:
+    return NotebookError(f"{name} is {size / 2**20:.1f} MB, more than the {limit / 2**20:g} MB a notebook may be; "
+                         "clear its outputs (Kernel > Restart & Clear Output), save it and submit it again")
+
+
+def read_regular(path: Path | str, name: str | None = None, *, dir_fd: int | None = None,
+                 limit: int = MAX_NOTEBOOK_BYTES, single_name: bool = False) -> bytes:
+    """The bytes of ``path`` (relative to ``dir_fd`` if given) when it is a regular file of at most ``limit``
+    bytes (and, with ``single_name``, not a hard link shared with another name, such as a course file). It never
+    follows a symbolic link, never waits on a FIFO and never reads a device; messages call the file ``name``
+    (default: the path)."""
+    name = name or str(path)
+    try:
+        fd = os.open(path, _OPEN_FLAGS, dir_fd=dir_fd)
+    except FileNotFoundError:
+        raise NotebookError(f"there is no notebook at {name}") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise NotebookError(f"{name} is a symbolic link, not a notebook; submit the notebook file itself") from None
+        raise NotebookError(f"{name} cannot be read ({exc.strerror})") from None
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise NotebookError(f"{name} is a folder, not a notebook")
+        if not stat.S_ISREG(info.st_mode):
+            raise NotebookError(f"{name} is {_file_kind(info.st_mode)}, not a notebook file; submit the notebook "
+                                "file itself")
+        if single_name and info.st_nlink > 1:
+            raise NotebookError(f"{name} is a hard link ({info.st_nlink} names for one file), not a file of its "
+                                "own; submit a copy of the notebook")
+        if info.st_size > limit:
+            raise _too_big(name, info.st_size, limit)
+        return _read_at_most(fd, name, limit)
+    finally:
+        os.close(fd)
+
+
+def _read_at_most(fd: int, name: str, limit: int) -> bytes:
+    chunks, size = [], 0
+    while size <= limit:
+        chunk = os.read(fd, min(2**20, limit + 1 - size))
+        if not chunk:
+            return b"".join(chunks)
+        chunks.append(chunk)
+        size += len(chunk)
+    raise _too_big(name, size, limit)  # it grew while being read
+
+
+def read_notebook(path: Path | str, name: str | None = None) -> dict:
+    """The notebook at ``path``, read as a regular file only and checked to have a notebook's shape."""
+    return parse_notebook(read_regular(path, name), name or str(path))
+
+
+def parse_notebook(raw: bytes, name: str) -> dict:
+    """A notebook from its bytes; :class:`NotebookError` (calling the file ``name``) unless it has the shape
+    of a Jupyter notebook (format 4) that grading relies on."""
     if not raw.strip():
-        raise NotebookError(f"{path} is empty (0 cells); open the exercise notebook and save it again")
+        raise NotebookError(f"{name} is empty (0 cells); open the exercise notebook and save it again")
     try:
         nb = json.loads(raw)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise NotebookError(f"{path} is not a valid notebook: it is not JSON ({exc}); "
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+        reason = exc if isinstance(exc, ValueError) else "nested too deeply"
+        raise NotebookError(f"{name} is not a valid notebook: it is not JSON ({reason}); "
                             "was it saved as a script or damaged in an editor?") from None
     if not isinstance(nb, dict) or not isinstance(nb.get("cells"), list):
-        raise NotebookError(f"{path} is JSON but not a Jupyter notebook (no list of cells)")
-    if nb.get("nbformat", 4) < 4:
-        raise NotebookError(f"{path} uses notebook format {nb.get('nbformat')}; save it with Jupyter 4 or later")
+        raise NotebookError(f"{name} is JSON but not a Jupyter notebook (no list of cells)")
+    problem = _shape_problem(nb)
+    if problem:
+        raise NotebookError(f"{name} is damaged: {problem}; {_SAVE_AGAIN}")
     return nb
+
+
+def _json_kind(x: object) -> str:
+    kinds = [(bool, "true/false"), ((int, float), "a number"), (str, "text"), (list, "a list"), (dict, "a mapping")]
+    return next((kind for types, kind in kinds if isinstance(x, types)), "null")
+
+
+def _is_number(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _shape_problem(nb: dict) -> str:
+    """What in ``nb`` is not shaped as the grader reads it (empty when all is well)."""
+    version = nb.get("nbformat", 4)
+    if not isinstance(version, int) or isinstance(version, bool):
+        return f"its nbformat is {version!r}, not a whole number such as 4"
+    if version < 4:
+        return f"it uses notebook format {version}; save it with Jupyter 4 or later"
+    meta = nb.get("metadata", {})
+    if not isinstance(meta, dict):
+        return f"its metadata is {_json_kind(meta)}, not a mapping"
+    own = meta.get("rlcourse", {})
+    if not isinstance(own, dict) or not isinstance(own.get("exercise", ""), str):
+        return "its metadata 'rlcourse' is not a mapping with an exercise name"
+    for number, cell in enumerate(nb["cells"], start=1):
+        problem = _cell_problem(cell)
+        if problem:
+            return f"cell {number} {problem}"
+    return ""
+
+
+def _cell_problem(cell: object) -> str:
+    if not isinstance(cell, dict):
+        return f"is {_json_kind(cell)}, not a cell"
+    if not isinstance(cell.get("cell_type", ""), str):
+        return "has a cell_type that is not text"
+    source = cell.get("source", "")
+    if not isinstance(source, str) and not (isinstance(source, list) and all(isinstance(s, str) for s in source)):
+        return "has a source that is neither text nor a list of lines"
+    meta = cell.get("metadata", {})
+    nbgrader = meta.get("nbgrader", {}) if isinstance(meta, dict) else None
+    if not isinstance(nbgrader, dict):
+        return "has metadata that is not a mapping"
+    if not isinstance(nbgrader.get("grade_id", ""), str):
+        return "has an nbgrader grade_id that is not text"
+    if not _is_number(nbgrader.get("points", 0)):
+        return "has nbgrader points that are not a number"
+    return ""
 
 
 def _source(cell: dict) -> str:
@@ -62,7 +174,7 @@ def exercise_of(nb: dict) -> str | None:
     return prefixes.pop() if len(prefixes) == 1 else None
 
 
-def check_belongs(nb: dict, exercise: str, path: Path) -> None:
+def check_belongs(nb: dict, exercise: str, path: Path | str) -> None:
     owner = exercise_of(nb)
     if owner is not None and owner != exercise:
         raise NotebookError(f"{path} is the notebook of {owner}, not {exercise}: "

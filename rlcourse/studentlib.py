@@ -24,6 +24,7 @@ import shutil
 import sys
 import tempfile
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,7 @@ _COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decora
 # Instructor-only files left out of the student library: the learning check's catalogue of wrong and correct
 # pieces (its variants compute q4's loss; read together, its wrong ones spell the answer out).
 INSTRUCTOR_ONLY = ("dqn/mistakes.py",)
+UNUSED_SECONDS = 24 * 3600  # a student library no grading run asked for in a day is removed
 
 
 @dataclass(frozen=True)
@@ -198,8 +200,10 @@ def student_library(course: Course | None = None) -> Path:
     home = course.root / "build" / "student-lib"
     final = home / content_hash(items)
     if (final / "rlcourse" / "__init__.py").is_file():
+        os.utime(final)  # in use: not pruned
         return final
     home.mkdir(parents=True, exist_ok=True)
+    _prune(home)
     tmp = Path(tempfile.mkdtemp(prefix=".building-", dir=home))
     try:
         write_library(tmp, items)
@@ -211,6 +215,15 @@ def student_library(course: Course | None = None) -> Path:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return final
+
+
+def _prune(home: Path) -> None:
+    """Remove the builds no grading run has used for :data:`UNUSED_SECONDS` (every edit of the library makes a
+    new one; a run in progress keeps its own fresh by asking for it)."""
+    old = time.time() - UNUSED_SECONDS
+    for build in home.iterdir():
+        if build.is_dir() and build.stat().st_mtime < old:
+            shutil.rmtree(build, ignore_errors=True)
 
 
 # ---------------------------------------------------------------- recorded answers (the bundle's checker side)

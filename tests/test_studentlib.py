@@ -49,9 +49,31 @@ def run_in(library: Path, code: str) -> subprocess.CompletedProcess:
 
 def test_it_is_built_once_per_content_and_reused(course, library):
     assert library.parent == ROOT / "build" / "student-lib" and library.name == content_hash(withheld(course))
-    assert student_library(course) == library
-    assert not list(library.rglob("__pycache__")) or all(p.stat().st_mtime >= library.stat().st_mtime
-                                                          for p in library.rglob("__pycache__"))
+    marker = library / "rlcourse" / "__init__.py"
+    built = marker.stat().st_mtime_ns
+    assert student_library(course) == library and marker.stat().st_mtime_ns == built
+    source_caches = [p for p in (ROOT / "rlcourse").rglob("__pycache__")]
+    assert source_caches and not [p for p in library.rglob("*.pyc") if p.stat().st_mtime_ns <= built]
+
+
+def test_a_build_nobody_used_for_a_day_is_pruned_and_the_others_stay(course, tmp_path):
+    import os
+    import shutil
+
+    from rlcourse.studentlib import UNUSED_SECONDS
+
+    root = tmp_path / "course"
+    shutil.copytree(ROOT, root, ignore=shutil.ignore_patterns(".git", ".venv", "build", "__pycache__", "*.ipynb"),
+                    symlinks=True)
+    home = root / "build" / "student-lib"
+    stale, recent = home / "0123456789abcdef", home / "fedcba9876543210"
+    for folder in (stale, recent):
+        (folder / "rlcourse").mkdir(parents=True)
+    past = stale.stat().st_mtime - UNUSED_SECONDS - 60
+    os.utime(stale, (past, past))
+    built = student_library(course.__class__(**{**course.__dict__, "root": root}))
+    assert built.parent == home and (built / "rlcourse" / "__init__.py").is_file()
+    assert not stale.exists() and recent.exists()
 
 
 @pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6"])

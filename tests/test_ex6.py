@@ -4,6 +4,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from rlcourse.grading.checks import collecting
 from rlcourse.navigation import check as nc
@@ -22,9 +23,12 @@ def _public():
     return module
 
 
+TINY = replace(nc.LEARNING_CONFIG, n_trials=2, exploration_steps=20, max_trial_steps=15, n_wavelengths=2,
+               n_orientations=2)
+
+
 def test_learning_check_returns_plain_latencies_for_both_conditions():
-    tiny = replace(nc.LEARNING_CONFIG, n_trials=2, exploration_steps=20, max_trial_steps=15, n_wavelengths=2,
-                   n_orientations=2)
+    tiny = TINY
     got = nc.learning_check(gabor_kernel, gabor_amplitudes, should_recruit, ring_update, seeds=(0, 1), config=tiny)
     assert set(got["latencies"]) == {"ring", "no_ring"}
     for label in ("ring", "no_ring"):
@@ -34,6 +38,49 @@ def test_learning_check_returns_plain_latencies_for_both_conditions():
     # the given functions are the library's: the same numbers as the library's own run
     again = nc.learning_check(seeds=(0, 1), config=tiny)
     assert again["latencies"] == got["latencies"]
+    # one condition, then the other added to it: the same result (q6 runs no-ring only when the latency falls)
+    ring = nc.learning_check(seeds=(0, 1), config=tiny, conditions=("ring",))
+    assert set(ring["latencies"]) == {"ring"} and nc.verdict(ring)[1] is None
+    both = nc.learning_check(seeds=(0, 1), config=tiny, conditions=("no_ring",), into=ring)
+    assert both["latencies"] == got["latencies"] and both["n_cells"] == got["n_cells"]
+
+
+class InProcessStudent:
+    """What q6 sees of a student's process, in this one: ``student.NAME(...)`` and ``student.run(...)`` with the
+    student's functions given as ``student_ref`` tokens (here the library's pieces, or ``replace``d ones)."""
+
+    def __init__(self, **replace):
+        self.functions = {"gabor_kernel": gabor_kernel, "gabor_amplitudes": gabor_amplitudes,
+                          "should_recruit": should_recruit, "ring_update": ring_update, **replace}
+        self.runs = []
+
+    def __getattr__(self, name):
+        return self.functions[name]
+
+    def run(self, target, *args):
+        module, name = target.split(":")
+        assert module == "rlcourse.navigation.check"
+        self.runs.append(name)
+        args = [self.functions[a["__student__"]] if isinstance(a, dict) else a for a in args]
+        return getattr(nc, name)(*args)
+
+
+def test_wired_pieces_give_the_library_run_and_send_the_bank_once_per_run():
+    student = InProcessStudent()
+    got = nc.learning_check(**nc.wired_functions(student), seeds=(0, 1), config=TINY)
+    assert got["latencies"] == nc.learning_check(seeds=(0, 1), config=TINY)["latencies"]
+    sends = [name for name in student.runs if name == "amplitudes_probe"]
+    assert len(sends) > 4 and "ring_step_probe" in student.runs
+
+
+def test_wired_pieces_refuse_what_the_experiment_cannot_use():
+    from rlcourse.grading.checks import CheckFailed
+
+    for wrong in ({"gabor_kernel": lambda *a: 0.0}, {"gabor_amplitudes": lambda image, k, loc: image},
+                  {"should_recruit": lambda a, t, m: np.zeros_like(a)},
+                  {"ring_update": lambda w, a, *rest: np.full(w.shape, np.nan)}):
+        with pytest.raises(CheckFailed, match="the q6 experiment called your"):
+            nc.learning_check(**nc.wired_functions(InProcessStudent(**wrong)), seeds=(0,), config=TINY)
 
 
 def test_verdict_thresholds():

@@ -2,10 +2,9 @@
 import numpy as np
 
 from rlcourse.grading.checks import check, expect, expect_array, expect_equal
-from rlcourse.grading.wire import student_ref
 from rlcourse.navigation.action_cells import ring_update
 from rlcourse.navigation.check import (EARLY, FACTOR, LATE, LEARNING_CONFIG, LEARNING_SEEDS, MAX_TRIAL_STEPS,
-                                       Q6_FUNCTIONS, RING_RULE, verdict)
+                                       Q6_FUNCTIONS, RING_RULE, learning_check, verdict, wired_functions)
 from rlcourse.navigation.gabor import _patch_indices, gabor_amplitudes, gabor_kernel
 from rlcourse.navigation.view_cells import best_rotation, should_recruit
 
@@ -286,30 +285,46 @@ def ring_width_zero(student):
     expect_ring(student, w, phi, 17, 1.5, 0.2, 0.0, call="weights (120, 4), action 17, delta 1.5, alpha 0.2, width 0")
 
 
-@check("q5", "returns new weights and leaves its input unchanged")
+@check("q5", "returns the new weights and leaves its input unchanged")
 def ring_pure(student):
     w, phi = update_case(53)
-    student.ring_update(w, phi, 5, 1.0, 0.5, 3.0)
-    expect_equal(student.last_mutated, [], call="ring_update(weights, activity, 5, 1.0, 0.5, 3.0)",
+    call = "weights (120, 4), action 5, delta 1.0, alpha 0.5, width 3"
+    expect_ring(student, w, phi, 5, 1.0, 0.5, 3.0, call=call)
+    expect_equal(student.last_mutated, [], call=call,
                  hint="build the result as a new array (weights + ...), do not use weights += ... on the argument")
 
 
 # ---------------------------------------------------------------- q6 learning (see rlcourse.navigation.check)
 
 
+_INPUTS_HINT = ("if q1-q5 pass, check that your functions also work on the experiment's inputs (float32 views, "
+                "45 x 200 responses, width 0 for the ablation)")
+
+
+def _experiment(wired, conditions, call, into=None) -> dict:
+    """:func:`learning_check` of ``conditions`` with the student's pieces over the wire; the arena, the learning and
+    the verdict run here, only the four functions in the student's process."""
+    try:
+        return learning_check(**wired, conditions=conditions, into=into)
+    except (ValueError, FloatingPointError, OverflowError, ZeroDivisionError) as err:
+        expect(False, f"the experiment could not go on with your functions' values ({type(err).__name__}: "
+               f"{str(err):.120})", call=call, hint=_INPUTS_HINT)
+
+
 @check("q6", "your pieces learn to navigate, faster with the ring than without it")
 def learns(student):
-    got = student.run("rlcourse.navigation.check:learning_check",
-                      **{name: student_ref(name) for name in Q6_FUNCTIONS})
-    ok_fall, ok_ring, summary = verdict(got)
     call = (f"run_experiment with your {', '.join(Q6_FUNCTIONS)}; seeds {list(LEARNING_SEEDS)}, 20 trials of at most "
             f"{MAX_TRIAL_STEPS} steps, with ring (width {LEARNING_CONFIG.width:g}) and without (width 0)")
+    wired = wired_functions(student)
+    got = _experiment(wired, ("ring",), call)
+    ok_fall, _, summary = verdict(got)
     few_cells = min(got["n_cells"]["ring"]) < LEARNING_CONFIG.min_active
-    expect(ok_fall, f"the latency did not fall enough: {summary}; needed: median over seeds of mean latency of trials "
-           f"1-{EARLY} / mean of the last {LATE} >= {FACTOR:g}", call=call,
+    expect(ok_fall, f"the latency did not fall enough: {summary} (the runs without the ring are not needed then); "
+           f"needed: median over seeds of mean latency of trials 1-{EARLY} / mean of the last {LATE} >= {FACTOR:g}",
+           call=call,
            hint="almost no view cell was recruited: should_recruit must say True while there are no cells yet (q4)"
-           if few_cells else "if q1-q5 pass, check that your functions also work on the experiment's inputs (float32 "
-                             "views, 45 x 200 responses, width 0 for the ablation)")
+           if few_cells else _INPUTS_HINT)
+    _, ok_ring, summary = verdict(_experiment(wired, ("no_ring",), call, into=got))
     expect(ok_ring, f"ring generalisation did not learn faster than without it: {summary}; needed: {RING_RULE}",
            call=call,
            hint="the ring's factor G must spread each step to the neighbours of the chosen action (q5)")

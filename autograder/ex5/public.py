@@ -150,7 +150,11 @@ def accuracy_fraction(student):
 
 def nfl_run(student, learner, n_bits, train_inputs):
     """The student's nfl_average with a library learner that records the training labels it is shown (relayed
-    raw by the probe; the checks below count them here)."""
+    raw by the probe; the checks below count them here).
+
+    Known limit: the record is made in the student's process, so a submission that rebinds the probe can forge
+    it. No return value can replace it: by the theorem the average is 1/2 for every 0/1 learner, asked or not.
+    Closing it needs the learner to run here, called back over the wire (the wire has no call-back today)."""
     return student.run("rlcourse.grading.probes:nfl_average_recorded", student_ref("nfl_average"), learner, n_bits,
                        list(train_inputs))
 

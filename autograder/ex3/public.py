@@ -45,7 +45,10 @@ def unit_hint(i: int) -> str:
 
 
 def expect_encoding(student, board: np.ndarray, player: int, call: str) -> None:
-    got = student.encode(board, player)
+    """The student's encoding equals the reference, and the board is as it was (checked here, from the raw
+    values the call returned and left in its board)."""
+    raw = student.run("rlcourse.backgammon.check:encode_call", student_ref("encode"), board, player)
+    got = raw["x"]
     want = encode(board, player)
     hint = "return a float array of shape (198,)"
     try:
@@ -55,7 +58,7 @@ def expect_encoding(student, board: np.ndarray, player: int, call: str) -> None:
     except (TypeError, ValueError):
         pass
     expect_array(got, want, call=call, atol=1e-6, rtol=1e-6, hint=hint)
-    expect(not student.last_mutated, "encode changed the board it was given", call=call,
+    expect(np.array_equal(raw["board"], board), "encode changed the board it was given", call=call,
            hint="compute the units from the board without writing into it (take -board[0], do not negate in place)")
 
 
@@ -256,9 +259,10 @@ def learns(student):
     try:
         result = learning.learning_check(learning.StudentPieces(student), cfg)
     except learning.Disagreement as d:
+        needs = (f"its {d.expected} to be those of the TD(lambda) step" if d.function == "td_lambda_update"
+                 else _shown(d.expected))
         expect(False, f"during self-play ({d.where}) your {d.function} returned {_shown(d.got)}, TD-Gammon needs "
-               f"{_shown(d.expected) if d.function != 'td_lambda_update' else 'the TD(lambda) step'}",
-               call=d.call, hint=_disagreement_hint(d))
+               f"{needs}", call=d.call, hint=_disagreement_hint(d))
     rates = ", ".join(f"{100 * r:.0f} % after {g}" for g, r in result.curve) or "no evaluation yet"
     expect(not result.out_of_time,
            f"training is too slow to finish in time: {result.games} games took {result.seconds:.0f} s, and the "

@@ -42,7 +42,14 @@ from .vnet import VNet, choose_move, td_delta, td_lambda_update
 
 @dataclass(frozen=True)
 class Config:
-    """The trained net and the schedule of q5 (measured: see :data:`CONFIG`)."""
+    """The trained net and the schedule of q5.
+
+    Measured with the reference functions (:class:`LocalPieces`, this loop), seeds s = net_seed = train_seed:
+    the win rate against random first reaches 90 % after 1400, 1200, 1200, 1500 games (s = 0-3), evaluated
+    every 100 games; before that it hovers around 40-65 % from game 600 on. A 198-10-1 net with α = 0.3,
+    λ = 0.5 needs the fewest games of those tried (198-40-1 with α = 0.1, λ = 0.7, the lecture's: 1900-2500;
+    α = 0.3: 1500-1700; λ = 0.9: more than 3000); every game is about 57 moves, each one round trip to the
+    student's process with about 20 calls of its encode, so the number of games is the time of q5."""
     n_hidden: int = 10
     alpha: float = 0.3
     lam: float = 0.5
@@ -50,16 +57,16 @@ class Config:
     net_seed: int = 0              # initial weights, VNet(n_hidden, net_seed)
     train_seed: int = 0            # dice of self-play game g: default_rng(train_seed * 100_003 + g)
     chunk: int = 100               # games between evaluations
-    first_evaluation: int = 600    # no evaluation before
-    max_games: int = 2500
+    first_evaluation: int = 1000   # no evaluation before (the reference: 90 % at 1200 games at the earliest)
+    max_games: int = 2500          # the reference: 1500 at the latest
     eval_games: int = 400          # against RandomAgent, half as player 0 and half as player 1
     eval_seed: int = 2026
     threshold: float = 0.90        # win rate (400 games: 95 % interval about ±3 points)
-    time_budget: float = 420.0     # s of training before the check gives up (q5's time_limit is 480 s)
+    time_budget: float = 540.0     # s of training before the check gives up (q5's time_limit is 600 s)
 
 
 CONFIG = Config()
-REFERENCE_GAMES = "1400 (seed 0)"  # games the reference needs to reach the threshold (measured with LocalPieces)
+REFERENCE_GAMES = "1200-1500"  # games the reference needs to reach the threshold, seeds 0-3 (Config's docstring)
 
 
 class Disagreement(Exception):
@@ -108,6 +115,12 @@ def _values(update: Any, encodings: Any, rows: np.ndarray) -> np.ndarray | None:
         return VNet.forward(net, np.asarray(encodings, dtype=np.float32)[rows])[1]
     except Exception:
         return None
+
+
+def encode_call(encode: Callable, board: np.ndarray, player: int) -> dict:
+    """``encode(board, player)`` in the student's process: its raw return value and the board as the call
+    left it (the wire sends copies, so only here can an encode that writes into its board be seen)."""
+    return {"x": encode(board, player), "board": board}
 
 
 class StudentPieces:
@@ -250,7 +263,7 @@ def _checked_td(got: dict, params: list, td: dict, where: str) -> tuple[list[np.
     for name, mine, want in (("new_params", params, want_p), ("new_traces", traces, want_e)):
         if mine is None or not _close(np.concatenate([g.ravel() for g in mine]),
                                       np.concatenate([w.ravel() for w in want])):
-            raise Disagreement("td_lambda_update", call, f"{name} = {want}", update, where)
+            raise Disagreement("td_lambda_update", call, name, update, where)
     return params, traces
 
 

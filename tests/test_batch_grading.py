@@ -203,7 +203,7 @@ def test_student_text_in_feedback_cannot_forge_headers_or_html():
     html = mistune.html(text)
     assert [line for line in text.splitlines() if line.startswith("#")] == \
         ["# ex1 — feedback for `alice`", "## q1: 0 / 2 — error"]
-    assert "<img" not in html and "&lt;img src=x" in html and "<em>" not in html
+    assert "<img" not in text and "&lt;img src=x" in text and "<em>" not in html
     assert html.count("Score: 10 / 10") == 2 and "<h1>Score" not in html
     assert "/srv/grader" not in text and "…/hidden.py" in text
     assert len(text) < 2000 and "more characters" in text
@@ -216,7 +216,7 @@ def test_an_exception_message_is_quoted_in_the_feedback_the_student_gets(tmp_pat
     text = (tmp_path / "out" / "feedback" / "alice.md").read_text()
     html = mistune.html(text)
     assert "# Score" not in [line[:7] for line in text.splitlines()] and "<img" not in html
-    assert "&lt;img src=x" in html and str(ROOT) not in text and "/srv/grader" not in text
+    assert "<img" not in text and str(ROOT) not in text and "/srv/grader" not in text
 
 
 # ---------------------------------------------------------------- the class folder's layout

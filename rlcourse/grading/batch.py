@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import hmac
+import html
 import io
 import json
 import os
@@ -278,11 +279,13 @@ def one_line(text: str) -> str:
 
 def quoted(text: str, cap: int = TEXT_CAP) -> str:
     """``text`` (which may hold what a student's code produced) as one markdown code span: on one line, so it
-    cannot start a header; literal, so no markdown or HTML in it takes effect; at most ``cap`` characters;
-    without the grader's absolute paths (``/a/b/c.py`` becomes ``…/c.py``)."""
+    cannot start a header; literal, so no markdown in it takes effect; ``&``, ``<`` and ``>`` escaped, so no HTML
+    in it takes effect even where the file is shown as HTML; at most ``cap`` characters; without the grader's
+    absolute paths (``/a/b/c.py`` becomes ``…/c.py``)."""
     flat = one_line(_ABSOLUTE_PATH.sub(r"…/\1", text))
     if len(flat) > cap:
         flat = f"{flat[:cap]} … ({len(flat) - cap} more characters)"
+    flat = html.escape(flat, quote=False)
     fence = "`" * (max((len(run) for run in re.findall(r"`+", flat)), default=0) + 1)
     pad = " " if flat.startswith("`") or flat.endswith("`") or not flat.strip() else ""
     return f"{fence}{pad}{flat}{pad}{fence}"

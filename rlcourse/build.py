@@ -20,8 +20,13 @@ import sys
 import tempfile
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from rlcourse.course import Course
 from rlcourse.course import load as load_course
+
+if TYPE_CHECKING:
+    from rlcourse.studentlib import Withheld
 
 BIN = Path(sys.executable).parent
 
@@ -148,7 +153,7 @@ def executed_lectures(course: Course, source: Path | None) -> dict[str, Path | N
     return found
 
 
-def record_public_answers(course: Course, exercise_id: str, targets: list) -> dict[str, dict]:
+def record_public_answers(course: Course, exercise_id: str, targets: list[Withheld]) -> dict[str, dict]:
     """Grade the solution with the public checks while recording every call of a withheld reference made here,
     in the checker: the table the bundle's stubs answer from."""
     from rlcourse.grading.engine import grade_notebook
@@ -160,6 +165,10 @@ def record_public_answers(course: Course, exercise_id: str, targets: list) -> di
     print(f"recorded {len(recorder.table)} answers of the references for {exercise_id}'s public checks "
           f"(the solution scores {result.score:g}/{result.max_score:g} on them; calls not recorded: "
           f"{recorder.unplain} with a value that is not plain data, {recorder.failed} failed)")
+    if result.score < result.max_score:
+        print(f"warning: the solution of {exercise_id} does not pass all its public checks here, so the bundle "
+              "lacks their answers: its checks may tell a finished notebook that only the instructor's grader "
+              "can decide them", file=sys.stderr)
     return recorder.table
 
 

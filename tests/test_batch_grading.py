@@ -250,3 +250,15 @@ def test_unsafe_student_names_are_refused_with_a_message(tmp_path, capsys):
     for name in ("-rf", "a b", "x\x1b[31m"):
         assert f"not graded: folder {name!r}: a student's folder name" in err
     assert ".ipynb_checkpoints" not in err
+
+
+def test_student_text_cannot_drive_the_graders_terminal(tmp_path, capsys):
+    from rlcourse.grading.engine import QuestionResult
+    from rlcourse.grading.report import question_line
+
+    hostile = dict(STUB, metadata={"rlcourse": {"exercise": "ex2\x1b[2J\nneeds a look: nobody"}})
+    grade(class_folder(tmp_path, alice=hostile), tmp_path / "out")
+    printed = capsys.readouterr().out
+    assert "\x1b" not in printed and "\nneeds a look: nobody" not in printed and "notebook of ex2" in printed
+    line = question_line(QuestionResult("q1", "f", 0.0, 1.0, "fail", "got \x1b]0;owned\x07 \u202eevil"))
+    assert "\x1b" not in line and "\x07" not in line and "\u202e" not in line and "got " in line

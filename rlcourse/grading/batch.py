@@ -29,7 +29,6 @@ import secrets
 import stat
 import sys
 import tempfile
-import unicodedata
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +37,7 @@ from rlcourse.course import Course, Exercise
 from rlcourse.course import load as load_course
 from rlcourse.grading.engine import grade_notebook, isolation_problem
 from rlcourse.grading.notebook import NotebookError, check_belongs, parse_notebook, read_regular
+from rlcourse.grading.report import one_line
 
 LOOK_VERDICTS = ("error", "timeout", "memory")
 KEY_FILE = ".grader-key"
@@ -264,17 +264,6 @@ def needs_a_look(record: dict) -> str:
     odd = [f"{q['id']} {q['verdict']}" for q in record["questions"] if q["verdict"] in LOOK_VERDICTS
            and "not implemented yet" not in q["message"]]
     return ", ".join(odd)
-
-
-def _printable(ch: str) -> str:
-    if ch == "\n":
-        return " ⏎ "
-    return " " if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") else ch
-
-
-def one_line(text: str) -> str:
-    """``text`` without line breaks or control characters (which could forge lines or drive a terminal)."""
-    return "".join(_printable(ch) for ch in text)
 
 
 def quoted(text: str, cap: int = TEXT_CAP) -> str:

@@ -2,8 +2,21 @@
 from __future__ import annotations
 
 import textwrap
+import unicodedata
 
 from rlcourse.grading.engine import ExerciseResult, QuestionResult
+
+
+def printable(text: str) -> str:
+    """``text`` with control and format characters other than line breaks and tabs (which could drive a
+    terminal or hide text) shown as spaces."""
+    return "".join(" " if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") and ch not in "\n\t" else ch
+                   for ch in text)
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line and without control characters: it cannot forge a line of a report or a header."""
+    return printable(text).replace("\n", " ⏎ ").replace("\t", " ")
 
 
 def _num(x: float) -> str:
@@ -15,9 +28,9 @@ def question_line(q: QuestionResult, with_traceback: bool = True) -> str:
         return f"Question {q.id} ({q.label}): manual — {q.message}"
     line = f"Question {q.id} ({q.label}): {_num(q.points)}/{_num(q.max_points)}  {q.verdict}"
     if q.verdict != "pass":
-        line += f" — {q.message}"
+        line += f" — {printable(q.message)}"
     if with_traceback and q.verdict == "error" and q.traceback:
-        line += "\n" + textwrap.indent(q.traceback, "    ")
+        line += "\n" + textwrap.indent(printable(q.traceback), "    ")
     return line
 
 

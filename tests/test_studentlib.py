@@ -322,3 +322,21 @@ def test_a_withheld_method_leaves_the_rest_of_its_class():
 def test_a_withhold_entry_that_names_nothing_is_a_clear_error():
     with pytest.raises(ValueError, match="withholds nosuch from m.py, which defines no such function"):
         strip_source("def f():\n    return 1\n", [Withheld("m", "nosuch", "ex1", "")], filename="m.py")
+
+
+def test_re_exports_are_the_stubs(library):
+    proc = run_in(library, """
+        import numpy as np
+        import rlcourse.backgammon as bg, rlcourse.backgammon.encoding as enc
+        import rlcourse.dqn as dqn, rlcourse.dqn.core as core
+        assert bg.encode is enc.encode and dqn.ReplayBuffer is core.ReplayBuffer
+        for call in (lambda: bg.encode(np.zeros(26, dtype=np.int8), 0), lambda: dqn.ReplayBuffer(10, 4)):
+            try:
+                call()
+            except NotImplementedError as exc:
+                print(exc)
+        """)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [
+        "encode is an exercise answer (ex3 q1): it is not in the student library",
+        "ReplayBuffer is an exercise answer (ex4 q1): it is not in the student library"]

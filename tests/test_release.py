@@ -122,7 +122,8 @@ def test_with_solutions_ships_the_solution_and_only_the_references_no_other_exer
     assert "sarsa_update is an exercise answer (ex1 q4)" in (out / "rlcourse/linear.py").read_text()
 
 
-def test_bundle_checks_ex1_in_a_fresh_virtualenv(bundle, tmp_path):
+def test_bundle_checks_ex1_in_a_fresh_virtualenv(bundle, course, tmp_path):
+    """The student's set-up from the README (needs the package index: CI's clean clone has it)."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     install = subprocess.run([str(venv / "bin/pip"), "install", "-q", "-c", "constraints.txt", "-e", "."],
@@ -132,3 +133,7 @@ def test_bundle_checks_ex1_in_a_fresh_virtualenv(bundle, tmp_path):
     stub = subprocess.run([str(venv / "bin/rlcourse"), "check", "ex1"], cwd=bundle, env=env, capture_output=True,
                           text=True)
     assert stub.returncode == 1 and "Total: 0/10" in stub.stdout, stub.stdout + stub.stderr
+    answered = shutil.copy(course.exercise("ex1").source, tmp_path / "ex1.ipynb")  # a student's finished notebook
+    full = subprocess.run([str(venv / "bin/rlcourse"), "check", "ex1", "--notebook", str(answered)], cwd=bundle,
+                          env=env, capture_output=True, text=True)
+    assert full.returncode == 0 and "Total: 10/10" in full.stdout, full.stdout + full.stderr

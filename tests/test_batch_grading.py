@@ -62,11 +62,12 @@ def test_links_fifos_and_oversized_files_get_a_message_and_the_batch_goes_on(tmp
     with open(subs / "big" / "ex1.ipynb", "wb") as fh:               # 16 MB + 1 byte
         fh.truncate(16 * 2**20 + 1)
     (subs / "folderlink").symlink_to(SOLUTION.parent, target_is_directory=True)
+    write_nb(subs / "shape" / "ex1.ipynb", dict(STUB, nbformat="4"))
     rc, records = grade(subs, tmp_path / "out")
     assert rc == 0
     expected = {"link": "link/ex1.ipynb is a symbolic link", "fifo": "fifo/ex1.ipynb is a named pipe (FIFO)",
                 "hard": "hard/ex1.ipynb is a hard link", "big": "more than the 16 MB a notebook may be",
-                "folderlink": "folderlink/ is a symbolic link"}
+                "folderlink": "folderlink/ is a symbolic link", "shape": "shape/ex1.ipynb is damaged: its nbformat"}
     for student, fragment in expected.items():
         assert records[student]["score"] == 0 and fragment in records[student]["error"], records[student]
         assert str(tmp_path) not in records[student]["error"]

@@ -94,3 +94,18 @@ def test_validate_reports_a_variant_that_earns_points_and_passes_one_that_does_n
 def test_validate_has_a_standard_only_option():
     args = parser().parse_args(["validate", "ex1", "--standard-only"])
     assert args.standard_only and args.exercises == ["ex1"]
+
+
+@pytest.mark.parametrize("options, expected", [({}, ["exercise", "standard"]),
+                                               ({"standard_only": True}, ["standard"]),
+                                               ({"solutions_only": True}, ["exercise"])])
+def test_the_normal_validate_run_includes_the_standard_mistakes(course, monkeypatch, options, expected):
+    from rlcourse import validate as validate_mod
+
+    calls = []
+    solution = validate_mod.ExerciseResult("ex1", "ex1.ipynb", [])
+    monkeypatch.setattr(validate_mod, "validate_exercise",
+                        lambda c, ex, solutions_only: calls.append("exercise") or ([], solution))
+    monkeypatch.setattr(validate_mod, "validate_standard", lambda c, ex: calls.append("standard") or [])
+    assert validate_mod.validate(["ex1"], **options) == 0
+    assert calls == expected

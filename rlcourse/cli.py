@@ -71,16 +71,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from rlcourse import bench
 
     names = [args.name] if args.name else bench.available()
-    collected = []
     for name in names:
         figures = bench.run(name, quick=args.quick)
         print(bench.format_table(name, figures), flush=True)
-        collected.append((name, figures))
-    if args.json:
-        import json
-        from dataclasses import asdict
-
-        print(json.dumps({name: [asdict(f) for f in figs] for name, figs in collected}))
+        if args.json:  # one object per benchmark, right after its table
+            print(bench.to_json(name, figures), flush=True)
     return 0
 
 
@@ -187,6 +182,11 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--standard-only", action="store_true",
                    help="only the standard mistakes: constant, zero and input-echoing answers must earn 0")
     v.set_defaults(fn=cmd_validate)
+
+    b = sub.add_parser("build", help="exercises | solutions | lectures | release")
+    b.add_argument("what", choices=["exercises", "solutions", "lectures", "release"])
+    b.add_argument("--check", action="store_true", help="exercises: fail if the committed copy is out of date")
+    b.add_argument("--out", help="output folder (solutions, lectures, release)")
     b.add_argument("--exercises", nargs="+", metavar="EXERCISE",
                    help="release: only these exercises (the ones released so far; default all)")
     b.add_argument("--with-solutions", nargs="+", metavar="EXERCISE",
@@ -195,11 +195,6 @@ def parser() -> argparse.ArgumentParser:
                    help="release: executed lectures to ship (default build/lectures/ when current, else executed now)")
     b.add_argument("--force", action="store_true",
                    help="release: replace a non-empty --out folder that `rlcourse build release` did not make")
-
-    b = sub.add_parser("build", help="exercises | solutions | lectures | release")
-    b.add_argument("what", choices=["exercises", "solutions", "lectures", "release"])
-    b.add_argument("--check", action="store_true", help="exercises: fail if the committed copy is out of date")
-    b.add_argument("--out", help="output folder (solutions, lectures, release)")
     b.set_defaults(fn=cmd_build)
 
     n = sub.add_parser("bench", help="run a benchmark (all when no NAME)")

@@ -41,5 +41,14 @@ def format_table(name: str, figures: list[Figure]) -> str:
     return "\n".join(lines)
 
 
+def _plain(figure: Figure) -> dict:
+    """A figure as JSON types: a numpy float or bool (``ok`` of a numpy comparison) becomes a Python one."""
+    data = asdict(figure)
+    data["value"] = float(data["value"])
+    data["ok"] = None if data["ok"] is None else bool(data["ok"])
+    return data
+
+
 def to_json(name: str, figures: list[Figure]) -> str:
-    return json.dumps({"benchmark": name, "figures": [asdict(f) for f in figures]})
+    """One benchmark's figures as one JSON object ``{"benchmark": NAME, "figures": [...]}``."""
+    return json.dumps({"benchmark": name, "figures": [_plain(f) for f in figures]})

@@ -183,6 +183,9 @@ def test_a_cached_result_is_reused_only_when_the_grader_signed_it(tmp_path, caps
     assert rc == 0 and records["alice"]["score"] == 0 and records["alice"]["questions"][0]["points"] == 0
     assert "1 graded, 1 unchanged" in printed and "not signed by this grader" in printed and "alice" in printed
     assert "not signed" in records["alice"]["note"]
+    (out / "bob.json").write_text((out / "alice.json").read_text())  # signed, same notebook: but alice's
+    rc, records = grade(subs, out)
+    assert records["bob"]["student"] == "bob" and "1 graded, 1 unchanged" in capsys.readouterr().out
     assert (out / ".grader-key").stat().st_mode & 0o777 == 0o600
     (out / ".grader-key").chmod(0o644)                               # a key others could read signs nothing
     rc, records = grade(subs, out)

@@ -227,8 +227,8 @@ def cached_record(out: Path, student: str, key: bytes, submission_sha: str, grad
     if not isinstance(record, dict) or not hmac.compare_digest(str(record.get("signature", "")),
                                                                signature(record, key)):
         return None, f"{path.name} was not signed by this grader (edited, or written by something else): regraded"
-    current = record.get("submission_sha256") == submission_sha != "unreadable" and \
-        record.get("grader_sha256") == grader_sha
+    current = record.get("student") == student and record.get("submission_sha256") == submission_sha != \
+        "unreadable" and record.get("grader_sha256") == grader_sha  # a classmate's record, copied, is not
     return (record, "") if current else (None, "")
 
 

@@ -314,6 +314,8 @@ class CallRecorder:
     def __init__(self, items: list[Withheld]):
         self.codes: dict[Any, str] = {}
         for item in items:
+            if "." in item.qualname:  # a method: keyed on its instance's whole state (a ViewCells holds every
+                continue              # stored view), so not recorded; the bundle's stub says "instructor only"
             obj: Any = importlib.import_module(item.module)
             for part in item.qualname.split("."):
                 obj = getattr(obj, part)

@@ -237,6 +237,16 @@ TWINS = {
         from rlcourse.dqn.mistakes import loss_target_not_detached
         got = float(loss_target_not_detached(net, target, batch, 0.9))
         want = ref_loss""",
+    "the view cells' aligned distances (ex6 q3)": """
+        from rlcourse.navigation.view_cells import ViewCells
+        rng = np.random.default_rng(0)
+        view, stored = rng.random((12, 3)), rng.random((12, 3))
+        cells = ViewCells(align=True)
+        cells.recruit(stored)
+        shift = int(cells.distances(view)[1][0])
+        got = [shift, float(np.linalg.norm(np.roll(view, shift, axis=0) - stored))]
+        squared = [((np.roll(view, s, axis=0) - stored) ** 2).sum() for s in range(12)]
+        want = [int(np.argmin(squared)), float(np.sqrt(min(squared)))]""",
     "ε without its clip (ex4 q5)": """
         from rlcourse.dqn.mistakes import epsilon_no_clip
         got = [epsilon_no_clip(min(t, 100), 1.0, 0.05, 100) for t in (0, 50, 100, 500)]

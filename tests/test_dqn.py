@@ -1,6 +1,9 @@
 """Tests of rlcourse.dqn: the ex4 reference pieces, the loop, evaluation, the toy and the plots."""
 from __future__ import annotations
 
+import importlib
+from types import SimpleNamespace
+
 import gymnasium as gym
 import matplotlib
 import numpy as np
@@ -15,7 +18,9 @@ from rlcourse.dqn import (DQNConfig, QNetwork, ReplayBuffer, batch_to_torch,  # 
                           double_dqn_targets, dqn_loss, dqn_targets, evaluate_greedy,
                           hard_update, linear_epsilon, make_networks, polyak_update,
                           torch_q_values, train_dqn)
-from rlcourse.dqn import mistakes  # noqa: E402
+from rlcourse.dqn import check, mistakes  # noqa: E402
+from rlcourse.grading import wire  # noqa: E402
+from rlcourse.grading.checks import CheckFailed  # noqa: E402
 from rlcourse.dqn.toy import expected_overestimation, overestimation_toy  # noqa: E402
 from rlcourse.plots.dqn import (plot_overestimation_toy, plot_q_estimates,  # noqa: E402
                                 plot_return_curves)
@@ -311,3 +316,67 @@ def test_plots_return_figures():
                 plot_q_estimates({"DQN": res, "double": res}, reference=100.0, symlog=True),
                 plot_overestimation_toy(overestimation_toy(n_samples=1_000))):
         assert isinstance(fig, Figure) and fig.axes
+
+
+# ----------------------------------------------------------------------------- ex4 q6: the pieces over the wire
+class InProcessStudent:
+    """A stand-in for the checker's handle on a student process (``student.run``, ``student.NAME``,
+    ``student.instance``): the given pieces run here, and every value goes through the wire format both ways."""
+
+    def __init__(self, **pieces):
+        self.pieces = {"ReplayBuffer": ReplayBuffer, "dqn_loss": dqn_loss, "linear_epsilon": linear_epsilon,
+                       **pieces}
+        self.objects = []
+
+    def _resolve(self, ref):
+        return self.objects[ref["__object__"]] if "__object__" in ref else self.pieces[ref["__student__"]]
+
+    def _call(self, fn, args, kwargs={}):
+        args, kwargs = (wire.from_plain(wire.to_plain(x), self._resolve) for x in (list(args), kwargs))
+        return wire.from_plain(wire.to_plain(fn(*args, **kwargs)))
+
+    def run(self, target, *args, **kwargs):
+        module, name = target.split(":")
+        return self._call(getattr(importlib.import_module(module), name), args, kwargs)
+
+    def instance(self, name, *args):
+        self.objects.append(self.pieces[name](*args))
+        obj = self.objects[-1]
+        return SimpleNamespace(ref={"__object__": len(self.objects) - 1},
+                               push=lambda *a: self._call(obj.push, a), sample=lambda *a: self._call(obj.sample, a))
+
+    def __getattr__(self, name):
+        return lambda *args: self._call(self.pieces[name], args)
+
+
+def test_student_pieces_over_the_wire_train_exactly_like_the_reference():
+    # the loop keeps the networks and the optimiser; the gradient comes from the student's loss in a copy of
+    # them (the probe), applied through applied_gradient: the run is the reference run, bit for bit
+    cfg = SHORT.with_(total_steps=1_200, learning_starts=400, train_every=32, gradient_steps=8, log_every=400)
+    here = check.learning_check(seeds=[3], config=cfg, eval_every=600, eval_episodes=5)
+    wired = check.learning_check(**check.student_pieces(InProcessStudent(), cfg), seeds=[3], config=cfg,
+                                 eval_every=600, eval_episodes=5)
+    assert here["per_seed"][0]["eval_returns"] == wired["per_seed"][0]["eval_returns"]
+
+
+def test_applied_gradient_has_the_given_value_and_gradient():
+    w = [torch.zeros(2, 3, requires_grad=True), torch.ones(3, requires_grad=True)]
+    g = [np.arange(6.0).reshape(2, 3), np.array([1.0, -1.0, 0.5])]
+    loss = check.applied_gradient(w, g, 7.5)
+    loss.backward()
+    assert loss.item() == 7.5
+    for p, expected in zip(w, g):
+        np.testing.assert_array_equal(p.grad.numpy(), expected)
+
+
+@pytest.mark.parametrize("pieces, message", [
+    (dict(linear_epsilon=mistakes.epsilon_stuck_at_start), "epsilon at step 1 "),
+    (dict(linear_epsilon=lambda *args: 0.0), "epsilon at step 0 "),
+    (dict(ReplayBuffer=lambda *args: SimpleNamespace(push=lambda *a: None, sample=lambda n: n)), "sample returned"),
+    (dict(ReplayBuffer=mistakes.BufferStopsWhenFull, dqn_loss=lambda q, t, b, g: q(b["obs"])), "scalar loss"),
+])
+def test_wrong_pieces_stop_the_loop_with_a_message(pieces, message):
+    cfg = SHORT.with_(total_steps=600, learning_starts=300, log_every=300)
+    with pytest.raises((CheckFailed, TypeError), match=message):
+        check.learning_check(**check.student_pieces(InProcessStudent(**pieces), cfg), seeds=[0], config=cfg,
+                             eval_every=600, eval_episodes=2)

@@ -6,7 +6,6 @@ import numpy as np
 
 from rlcourse.dqn.core import double_dqn_targets, dqn_targets, linear_epsilon
 from rlcourse.grading.checks import check, collecting, expect, expect_array, expect_close
-from rlcourse.grading.wire import student_ref
 
 # The public module's helpers, loaded by path (check modules are not a package); its checks register under a
 # throwaway key, so they are not counted twice.
@@ -20,10 +19,9 @@ TORCH_TOL, loss_case, probe, reference = _public.TORCH_TOL, _public.loss_case, _
 
 @check("q1", "a long run: len, overwriting, uniform sampling, other obs_dim")
 def hidden_buffer_long(student):
-    got = student.run("rlcourse.grading.probes:replay_buffer_trace", student_ref("ReplayBuffer"), 50, 3, 7, 333,
-                      5000, global_seed=5)
-    expect_array(got["lengths"], np.minimum(np.arange(1, 334), 50), call="len after each of 333 pushes, capacity 50")
-    k = _public._which(got, obs_dim=3)
+    lengths, sample = _public._trace(student, capacity=50, n_push=333, sample_size=5000, seed=7, obs_dim=3)
+    expect_array(lengths, np.minimum(np.arange(1, 334), 50), call="len after each of 333 pushes, capacity 50")
+    k = _public._which(sample, 5000, obs_dim=3)
     expect(set(k.tolist()) == set(range(283, 333)), f"samples should be transitions 283-332, got "
            f"{k.min()}-{k.max()} ({len(set(k.tolist()))} distinct)", call="capacity 50, 333 pushes, sample(5000)")
     counts = np.bincount(k - 283, minlength=50)
@@ -34,18 +32,18 @@ def hidden_buffer_long(student):
 @check("q1", "the buffer fills exactly to capacity, then wraps around")
 def hidden_buffer_wrap(student):
     for n_push, expected in ((7, range(0, 7)), (8, range(1, 8)), (14, range(7, 14))):
-        got = student.run("rlcourse.grading.probes:replay_buffer_trace", student_ref("ReplayBuffer"), 7, 2, 1,
-                          n_push, 700)
-        k = set(_public._which(got, obs_dim=2).tolist())
+        _, sample = _public._trace(student, capacity=7, n_push=n_push, sample_size=700, seed=1, obs_dim=2)
+        k = set(_public._which(sample, 700, obs_dim=2).tolist())
         expect(k == set(expected), f"expected transitions {min(expected)}-{max(expected)}, got {sorted(k)}",
                call=f"capacity 7, {n_push} pushes, sample(700)")
 
 
 @check("q1", "a large buffer, partly filled: only what was pushed")
 def hidden_buffer_partial(student):
-    got = student.run("rlcourse.grading.probes:replay_buffer_trace", student_ref("ReplayBuffer"), 50, 4, 2, 10, 1000)
-    k = set(_public._which(got).tolist())
-    expect(k == set(range(10)), f"expected transitions 0-9, got {sorted(k)}", call="capacity 50, 10 pushes, sample(1000)")
+    _, sample = _public._trace(student, capacity=50, n_push=10, sample_size=1000, seed=2)
+    k = set(_public._which(sample, 1000).tolist())
+    expect(k == set(range(10)), f"expected transitions 0-9, got {sorted(k)}",
+           call="capacity 50, 10 pushes, sample(1000)")
 
 
 @check("q2", "random batches, several gammas, numpy-like shapes")

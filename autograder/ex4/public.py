@@ -1,10 +1,11 @@
 """Public checks of ex4 (shipped to students). The references run here, in the checker's process."""
 import numpy as np
 
-from rlcourse.dqn.check import EVAL_EPISODES, LEARNING_CONFIG, SOLVED_THRESHOLD
+from rlcourse.dqn.check import (EVAL_EPISODES, LEARNING_CONFIG, LEARNING_SEEDS, REFERENCE_SOLVED, SOLVED_THRESHOLD,
+                                learning_check, student_pieces)
 from rlcourse.dqn.core import dqn_loss, double_dqn_targets, dqn_targets, linear_epsilon
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
-from rlcourse.grading.probes import _transition_rows, dqn_loss_probe
+from rlcourse.grading.probes import dqn_loss_probe
 from rlcourse.grading.wire import student_ref
 
 TORCH_TOL = dict(atol=1e-5, rtol=1e-4)  # float32 networks
@@ -12,49 +13,71 @@ KEYS = ["action", "next_obs", "obs", "reward", "terminated"]
 
 
 # ---------------------------------------------------------------- q1 ReplayBuffer
+# The buffer is the student's object in their process; the transitions, the pushes and every comparison are here.
 
-def _trace(student, capacity, n_push, sample_size, seed=0, global_seed=0, obs_dim=4):
-    return student.run("rlcourse.grading.probes:replay_buffer_trace", student_ref("ReplayBuffer"), capacity,
-                       obs_dim, seed, n_push, sample_size, global_seed=global_seed)
+def transition_rows(n: int, obs_dim: int, n_actions: int = 3) -> dict[str, np.ndarray]:
+    """Transitions 0 … n−1, each recognisable from any of its fields: obs = k + (0, 0.1, 0.2, …)."""
+    k = np.arange(n)
+    obs = k[:, None] + 0.1 * np.arange(obs_dim)[None, :]
+    return {"obs": obs.astype(np.float32), "action": (k % n_actions).astype(np.int64),
+            "reward": (0.5 * k).astype(np.float32), "next_obs": (obs + 1000.0).astype(np.float32),
+            "terminated": (k % 3 == 0)}
 
 
-def _which(got, obs_dim=4):
-    """The transition number k of every sampled row, after checking the row is one genuine transition."""
-    missing = [k for k in KEYS if k not in got["sample_keys"]]
-    expect(not missing, f"the sampled dict has the keys {got['sample_keys']}; missing {missing}",
-           call="buffer.sample(...).keys()",
+def new_buffer(student, capacity, n_push, seed=0, obs_dim=4):
+    """``ReplayBuffer(capacity, obs_dim, seed)`` after ``n_push`` pushes of :func:`transition_rows`, and
+    ``len(buffer)`` after each push."""
+    rows = transition_rows(n_push, obs_dim)
+    buffer = student.instance("ReplayBuffer", capacity, obs_dim, seed)
+    lengths = []
+    for i in range(n_push):
+        buffer.push(rows["obs"][i], int(rows["action"][i]), float(rows["reward"][i]), rows["next_obs"][i],
+                    bool(rows["terminated"][i]))
+        lengths.append(buffer.len())
+    return buffer, lengths
+
+
+def _trace(student, capacity, n_push, sample_size, seed=0, obs_dim=4):
+    buffer, lengths = new_buffer(student, capacity, n_push, seed, obs_dim)
+    return lengths, buffer.sample(sample_size)
+
+
+def _which(got, n, obs_dim=4):
+    """The transition number k of every row of a ``sample(n)``, after checking each row is one genuine transition."""
+    call = f"buffer.sample({n})"
+    expect(isinstance(got, dict), f"sample returned {type(got).__name__}, not a dict of arrays", call=call,
            hint='return a dict with the keys "obs", "action", "reward", "next_obs", "terminated"')
-    n = len(got["reward"])
-    expect(got["obs"].shape == (n, obs_dim) and got["next_obs"].shape == (n, obs_dim)
-           and got["action"].shape == (n,) and got["terminated"].shape == (n,),
-           f"expected obs, next_obs of shape ({n}, {obs_dim}) and action, reward, terminated of shape ({n},); got "
-           + ", ".join(f"{k} {got[k].shape}" for k in KEYS), call=f"buffer.sample({n})",
-           hint="stack the sampled transitions field by field: obs[idx], action[idx], ...")
+    missing = [k for k in KEYS if k not in got]
+    expect(not missing, f"the sampled dict has the keys {sorted(map(str, got))}; missing {missing}", call=call,
+           hint='return a dict with the keys "obs", "action", "reward", "next_obs", "terminated"')
+    shapes = {k: (n, obs_dim) if k.endswith("obs") else (n,) for k in KEYS}
+    expect(all(isinstance(got[k], np.ndarray) and got[k].shape == shapes[k] and got[k].dtype.kind in "biuf"
+               for k in KEYS),
+           f"expected numeric arrays obs, next_obs of shape ({n}, {obs_dim}) and action, reward, terminated of "
+           f"shape ({n},); got " + ", ".join(f"{k} {getattr(got[k], 'shape', type(got[k]).__name__)}" for k in KEYS),
+           call=call, hint="stack the sampled transitions field by field: obs[idx], action[idx], ...")
     empty = np.all(got["obs"] == 0, axis=1) & np.all(got["next_obs"] == 0, axis=1)
     expect(not empty.any(), f"{int(empty.sum())} of {n} sampled transitions are all zeros: slots that were never "
-           "written", call=f"buffer.sample({n})",
+           "written", call=call,
            hint="draw indices from the filled part only, rng.integers(0, len(self), size=batch_size)")
     k = np.rint(got["obs"][:, 0]).astype(int)
-    rows = _transition_rows(0, int(k.max()) + 1 if n else 1, obs_dim, 3)
-    genuine = all(np.allclose(got[key], np.asarray(rows[key][k], dtype=float), atol=1e-4) for key in KEYS)
-    expect(bool(k.min() >= 0) and genuine,
-           "the sampled fields do not belong together: a row's action, reward, next_obs or terminated is not "
-           "the one pushed with its obs", call=f"buffer.sample({n})",
-           hint="use the same indices for every field of a sample")
+    rows = transition_rows(max(int(k.max()) + 1, 1), obs_dim)
+    genuine = bool(k.min() >= 0) and all(np.allclose(got[key], rows[key][k], atol=1e-4) for key in KEYS)
+    expect(genuine, "the sampled fields do not belong together: a row's action, reward, next_obs or terminated is "
+           "not the one pushed with its obs", call=call, hint="use the same indices for every field of a sample")
     return k
 
 
 @check("q1", "len counts the pushes up to the capacity")
 def buffer_len(student):
-    got = _trace(student, capacity=5, n_push=8, sample_size=4)
-    expect_array(got["lengths"], np.minimum(np.arange(1, 9), 5), call="len(buffer) after each of 8 pushes, capacity 5",
+    _, lengths = new_buffer(student, capacity=5, n_push=8)
+    expect_array(lengths, np.minimum(np.arange(1, 9), 5), call="len(buffer) after each of 8 pushes, capacity 5",
                  hint="len is the number of stored transitions: it grows by one per push and stops at capacity")
 
 
 @check("q1", "sampling before the buffer is full: only what was pushed")
 def buffer_partial(student):
-    got = _trace(student, capacity=10, n_push=3, sample_size=300)
-    k = _which(got)
+    k = _which(_trace(student, capacity=10, n_push=3, sample_size=300)[1], 300)
     expect(set(k.tolist()) == {0, 1, 2}, f"after 3 pushes into a buffer of capacity 10, 300 samples should "
            f"contain transitions 0, 1, 2 (and nothing else); they contain {sorted(set(k.tolist()))}",
            call="ReplayBuffer(10, 4, seed=0), 3 pushes, sample(300)",
@@ -63,8 +86,7 @@ def buffer_partial(student):
 
 @check("q1", "a full buffer overwrites the oldest transitions", weight=2)
 def buffer_overwrites(student):
-    got = _trace(student, capacity=5, n_push=12, sample_size=500)
-    k = set(_which(got).tolist())
+    k = set(_which(_trace(student, capacity=5, n_push=12, sample_size=500)[1], 500).tolist())
     expect(k == set(range(7, 12)), f"after 12 pushes into a buffer of capacity 5 the samples should be the last "
            f"5 transitions 7-11; they are {sorted(k)}", call="ReplayBuffer(5, 4, seed=0), 12 pushes, sample(500)",
            hint="write at position (number pushed) % capacity, so that a full buffer replaces the oldest "
@@ -73,12 +95,16 @@ def buffer_overwrites(student):
 
 @check("q1", "sampling uses the buffer's own seeded Generator")
 def buffer_seeded(student):
-    a = _trace(student, capacity=20, n_push=20, sample_size=50, seed=3, global_seed=1)
-    b = _trace(student, capacity=20, n_push=20, sample_size=50, seed=3, global_seed=2)
-    c = _trace(student, capacity=20, n_push=20, sample_size=50, seed=4, global_seed=1)
-    ka, kb, kc = _which(a), _which(b), _which(c)
-    expect(np.array_equal(ka, kb), "two buffers with the same seed sampled different transitions (numpy's global "
-           "RNG was seeded differently in between)", call="ReplayBuffer(20, 4, seed=3), 20 pushes, sample(50), twice",
+    """Two buffers with seed 3 built one after the other, then sampled in turn: with their own Generators they
+    draw the same transitions; from numpy's global RNG (seeded or not) the second draws the next numbers."""
+    (a, _), (b, _), (c, _) = (new_buffer(student, capacity=20, n_push=20, seed=s) for s in (3, 3, 4))
+    ka, kb, kc = (_which(buffer.sample(50), 50) for buffer in (a, b, c))
+    expect(len(set(ka.tolist())) > 5, f"50 samples of 20 transitions hold only {sorted(set(ka.tolist()))}",
+           call="ReplayBuffer(20, 4, seed=3), 20 pushes, sample(50)",
+           hint="draw the indices uniformly: self.rng.integers(0, len(self), size=batch_size)")
+    expect(np.array_equal(ka, kb), "two buffers with the same seed, sampled one after the other, drew different "
+           "transitions", call="a = ReplayBuffer(20, 4, seed=3), b = ReplayBuffer(20, 4, seed=3), 20 pushes each, "
+                               "a.sample(50), then b.sample(50)",
            hint="create self.rng = np.random.default_rng(seed) in __init__ and sample with self.rng, "
                 "not np.random.*")
     expect(not np.array_equal(ka, kc), "buffers with seeds 3 and 4 sampled exactly the same transitions",
@@ -108,13 +134,13 @@ def targets_basic(student):
                       "actions (dim 1), and a terminal s' has value 0")
 
 
-@check("q2", "all terminated: y = r")
+@check("q2", "termination switches the bootstrap off: all terminated y = r, none terminated y = r + gamma max")
 def targets_terminal(student):
     r, q, _, gamma = _targets_case(41)
-    done = np.ones(len(r))
-    expect_array(_tensors(student, "dqn_targets", r, q, done, gamma), r,
-                 call="5 transitions, all terminated (torch tensors)",
-                 hint="multiply the bootstrap term by (1 - terminated)")
+    for done, what in ((np.ones(len(r)), "all"), (np.zeros(len(r)), "none")):
+        expect_array(_tensors(student, "dqn_targets", r, q, done, gamma), dqn_targets(r, q, done, gamma),
+                     call=f"5 transitions, {what} terminated, gamma 0.9 (torch tensors)",
+                     hint="multiply the bootstrap term gamma * max_a' Q_target(s', a') by (1 - terminated)")
 
 
 # ---------------------------------------------------------------- q3 double_dqn_targets
@@ -195,18 +221,31 @@ def loss_gradient(student):
                           "compute the targets under torch.no_grad()", **TORCH_TOL)
 
 
-@check("q4", "no gradient reaches the target network")
+def expect_same_loss(got, want, call):
+    """The student's loss value and online gradients equal the reference's: side properties pay only with them."""
+    expect_close(got["value"], want["value"], call=call + ": the loss value",
+                 hint="E = 0.5 * mean_j (y_j - Q(s_j, a_j | w))^2", **TORCH_TOL)
+    for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
+        expect_array(g, w, call=call + f": gradient of online parameter {i}",
+                     hint="the semi-gradient: Q(s, a | w) of the taken actions, targets under torch.no_grad()",
+                     **TORCH_TOL)
+
+
+@check("q4", "the right loss, and no gradient reaches the target network")
 def loss_target_frozen(student):
-    got = probe(student, loss_case(62))
+    case = loss_case(62)
+    got = probe(student, case)
+    expect_same_loss(got, reference(case), _CALL + " (target_net with requires_grad=True)")
     expect(not got["target_touched"], "after loss.backward() the target network's parameters have gradients: the "
            "target y was computed with autograd recording", call=_CALL + " (target_net with requires_grad=True)",
            hint="compute target_net(next_obs) and y inside `with torch.no_grad():`")
 
 
-@check("q4", "only Q(s, a) of the taken actions is differentiated")
+@check("q4", "the right loss, and only Q(s, a) of the taken actions is differentiated")
 def loss_taken_only(student):
     case = loss_case(63)
     got = probe(student, case)
+    expect_same_loss(got, reference(case), _CALL)
     action = case[2]["action"]
     for name, grad in zip(got["inputs"], got["output_grads"]):
         if name == "obs":
@@ -244,30 +283,30 @@ def epsilon_end(student):
 
 # ---------------------------------------------------------------- q6 learning CartPole
 
-LEARNING_SEEDS = (0, 1, 2)
-SEED_TIME = 70.0   # s of training per seed before it gives up (the reference needs 15-40 s)
-
-
 @check("q6", "your pieces solve CartPole-v1 for a majority of seeds")
 def learns(student):
-    cfg = LEARNING_CONFIG
+    """The loop, CartPole, the networks, the optimiser and the evaluations run here; only the student's
+    ReplayBuffer (its object), dqn_loss (its gradient per update) and linear_epsilon run in their process."""
+    args = _targets_case(70)
+    expect_array(_tensors(student, "dqn_targets", *args), dqn_targets(*args),
+                 call="dqn_targets on 5 transitions, 3 actions, the second terminated, gamma 0.9, before training",
+                 hint="q6 learns with your dqn_loss and the dqn_targets it calls: make q2 pass first")
+    pieces, cfg = student_pieces(student), LEARNING_CONFIG
     solved, failed, lines = 0, 0, []
     need = len(LEARNING_SEEDS) // 2 + 1
     for seed in LEARNING_SEEDS:
-        got = student.run("rlcourse.dqn.check:learning_check", student_ref("ReplayBuffer"), None,
-                          student_ref("dqn_loss"), student_ref("linear_epsilon"), [seed],
-                          time_limit_per_seed=SEED_TIME)
-        s = got["per_seed"][0]
+        s = learning_check(**pieces, seeds=[seed])["per_seed"][0]
         if s["solved_step"] is not None:
             solved += 1
             lines.append(f"seed {seed}: solved at step {s['solved_step']}")
         else:
             failed += 1
-            lines.append(f"seed {seed}: best greedy return {s['best_eval'] or 0:.0f} in {s['train_seconds']:.0f} s")
+            lines.append(f"seed {seed}: best greedy return {s['best_eval'] or 0:.0f} in {cfg.total_steps} steps")
         if solved >= need or failed >= need:
             break
     expect(solved >= need, f"solved {solved} of the seeds tried ({'; '.join(lines)}); a seed is solved when the "
-           f"greedy policy's mean return over {EVAL_EPISODES} episodes reaches {SOLVED_THRESHOLD:g}",
+           f"greedy policy's mean return over {EVAL_EPISODES} episodes reaches {SOLVED_THRESHOLD:g} (the reference "
+           f"solves {REFERENCE_SOLVED})",
            call=f"learning_check(your ReplayBuffer, dqn_loss, linear_epsilon), seeds {list(LEARNING_SEEDS)}, "
-                f"up to {cfg.total_steps} steps and {SEED_TIME:g} s each",
+                f"up to {cfg.total_steps} steps each",
            hint="if q1-q5 pass, look at what your buffer stores and at the terminal mask of your targets")

@@ -228,49 +228,7 @@ def nfl_average_recorded(nfl_average_fn: Callable, learner: str, n_bits: int, tr
 
 # ---------------------------------------------------------------- ex4: deep Q-learning
 # Needs torch and rlcourse.dqn.core in the exercise's `preload` (QNetwork is built here, in the student's process).
-
-def _transition_rows(k0: int, n: int, obs_dim: int, n_actions: int) -> dict[str, np.ndarray]:
-    """Transitions k0 … k0+n−1, each recognisable from any of its fields: obs = k + (0, 0.1, 0.2, …)."""
-    k = np.arange(k0, k0 + n)
-    obs = k[:, None] + 0.1 * np.arange(obs_dim)[None, :]
-    return {"obs": obs.astype(np.float32), "action": (k % n_actions).astype(np.int64),
-            "reward": (0.5 * k).astype(np.float32), "next_obs": (obs + 1000.0).astype(np.float32),
-            "terminated": (k % 3 == 0)}
-
-
-def replay_buffer_trace(buffer_cls: Callable, capacity: int, obs_dim: int, seed: int, n_push: int,
-                        sample_size: int, n_actions: int = 3, global_seed: int = 0) -> dict:
-    """Drive ``buffer_cls(capacity, obs_dim, seed)`` through ``n_push`` pushes of recognisable transitions
-    (see :func:`_transition_rows`), then one ``sample(sample_size)``.
-
-    numpy's global RNG is seeded ``global_seed`` first: a buffer that uses its own Generator samples the same
-    whatever that seed. Returns ``lengths`` (len after each push) and the sample's arrays (float64 / int64)
-    plus ``sample_keys`` (sorted keys of the dict returned).
-    """
-    rows = _transition_rows(0, n_push, obs_dim, n_actions)
-    np.random.seed(global_seed)
-    buffer = buffer_cls(capacity, obs_dim, seed)
-    lengths = np.empty(n_push, dtype=np.int64)
-    for i in range(n_push):
-        buffer.push(rows["obs"][i].copy(), int(rows["action"][i]), float(rows["reward"][i]),
-                    rows["next_obs"][i].copy(), bool(rows["terminated"][i]))
-        n = len(buffer)
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-            raise TypeError(f"len(buffer) must be an int, it is {n!r}")
-        lengths[i] = n
-    batch = buffer.sample(sample_size)
-    if not isinstance(batch, dict):
-        raise TypeError(f"sample must return a dict of arrays, it returned a {type(batch).__name__}")
-    out: dict = {"lengths": lengths, "sample_keys": sorted(str(key) for key in batch)}
-    for key in ("obs", "action", "reward", "next_obs", "terminated"):
-        if key in batch:
-            value = batch[key]
-            if hasattr(value, "detach"):  # a torch tensor is acceptable too
-                value = value.detach().cpu().numpy()
-            value = np.asarray(value)
-            out[key] = value.astype(np.int64 if key == "action" else np.float64)
-    return out
-
+# They only drive the student's loss and return its raw outputs: the checks compare them in the checker.
 
 def _q_network(weights: list, obs_dim: int, n_actions: int):
     """A :class:`rlcourse.dqn.core.QNetwork` (float32) with the given weight matrices and biases."""
@@ -338,6 +296,34 @@ def dqn_loss_probe(loss_fn: Callable, online_weights: list, target_weights: list
                  for _, o in outputs]
     return {"value": value, "online_grads": online, "target_grads": target, "target_touched": touched,
             "output_grads": out_grads, "inputs": [name for name, _ in outputs]}
+
+
+def call_each(fn: Callable, calls: list, method: str | None = None) -> list:
+    """``[fn(*args) for args in calls]``, or ``fn.method(*args)`` of a student's object: the raw outputs of
+    many calls, in order, for one round trip (e.g. ε at every step, a training phase's pushes or samples)."""
+    target = getattr(fn, method) if method else fn
+    return [target(*args) for args in calls]
+
+
+def dqn_loss_gradient(loss_fn: Callable, online_weights: list, target_weights: list, batch: dict,
+                      gamma: float) -> dict:
+    """One training step's ``loss_fn(q_net, target_net, batch, gamma)`` and ``loss.backward()``, on Q-networks
+    with the given weights and the target frozen (``requires_grad=False``) as the training loop has them.
+
+    Returns ``value`` (the loss) and ``grads``: ∂loss/∂w of each online parameter (float32, zeros where none),
+    which the checker's optimiser applies (the networks and the optimiser live in the checker's process).
+    """
+    from rlcourse.dqn.core import batch_to_torch
+
+    obs_dim, n_actions = np.shape(online_weights[0])[1], np.shape(online_weights[-1])[0]
+    q_net = _q_network(online_weights, obs_dim, n_actions)
+    target_net = _q_network(target_weights, obs_dim, n_actions).requires_grad_(False)
+    loss = loss_fn(q_net, target_net, batch_to_torch(batch), gamma)
+    value = _loss_value(loss)
+    if loss.requires_grad:
+        loss.reshape(()).backward()
+    return {"value": value, "grads": [np.zeros(p.shape, np.float32) if p.grad is None else p.grad.numpy()
+                                      for p in q_net.parameters()]}
 
 
 def call_with_tensors(fn: Callable, *args, **kwargs):

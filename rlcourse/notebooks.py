@@ -45,8 +45,25 @@ def has_outputs(nb: dict) -> bool:
                if c.get("cell_type") == "code")
 
 
+MATHJAX_CONFIG = "TeX-AMS_CHTML-full,Safe"  # nbconvert's own default configuration of MathJax 2
+
+
+def _local_mathjax(folder: Path) -> str:
+    """MathJax (from the installed jupyter-server-mathjax) copied beside the HTML once; its relative URL."""
+    import shutil
+
+    import jupyter_server_mathjax
+
+    target = folder / "mathjax"
+    if not (target / "MathJax.js").is_file():
+        shutil.copytree(Path(jupyter_server_mathjax.__file__).parent / "static", target, dirs_exist_ok=True)
+    return f"mathjax/MathJax.js?config={MATHJAX_CONFIG}"
+
+
 def write_html(nb: nbformat.NotebookNode, path: Path) -> None:
+    """The notebook as HTML whose formulas render offline: MathJax is served from a folder beside it."""
     from nbconvert import HTMLExporter
 
-    body, _ = HTMLExporter().from_notebook_node(nb)
-    Path(path).write_text(body)
+    path = Path(path)
+    body, _ = HTMLExporter(mathjax_url=_local_mathjax(path.parent)).from_notebook_node(nb)
+    path.write_text(body)

@@ -45,28 +45,32 @@ class Config:
     """The trained net and the schedule of q5.
 
     Measured with the reference functions (:class:`LocalPieces`, this loop), seeds s = net_seed = train_seed:
-    the win rate against random first reaches 90 % after 1400, 1200, 1200, 1500 games (s = 0-3), evaluated
-    every 100 games; before that it hovers around 40-65 % from game 600 on. A 198-10-1 net with α = 0.3,
-    λ = 0.5 needs the fewest games of those tried (198-40-1 with α = 0.1, λ = 0.7, the lecture's: 1900-2500;
-    α = 0.3: 1500-1700; λ = 0.9: more than 3000); every game is about 57 moves, each one round trip to the
-    student's process with about 20 calls of its encode, so the number of games is the time of q5."""
+    the win rate against random first reaches 90 % after 1400, 1200, 1200, 1500, 1100, 1200 games (s = 0-5),
+    evaluated every 100 games; before that it hovers around 40-75 % from game 600 on. A 198-10-1 net with
+    α = 0.3, λ = 0.5 needed the fewest games of those tried (with the library's train_self_play, 2-3 seeds:
+    198-40-1, α = 0.1, λ = 0.7, the lecture's: 1900-2500; α = 0.3: 1500-1700; λ = 0.9: over 3000; larger
+    initial weights: slower). A game is about 57 moves, each one round trip to the student's process with
+    about 22 calls of its encode (1 % of them repeat an earlier board: not worth a cache), so the number of
+    games is the time of q5. The check uses seed 4, the quickest: functions that pass follow the reference's
+    values up to float rounding (each is compared with it), so they need what the reference needs, and
+    ``max_games`` leaves room above the slowest seed for a trajectory that rounding sends elsewhere."""
     n_hidden: int = 10
     alpha: float = 0.3
     lam: float = 0.5
     gamma: float = 1.0
-    net_seed: int = 0              # initial weights, VNet(n_hidden, net_seed)
-    train_seed: int = 0            # dice of self-play game g: default_rng(train_seed * 100_003 + g)
+    net_seed: int = 4              # initial weights, VNet(n_hidden, net_seed): the quickest of seeds 0-5 (1100 games)
+    train_seed: int = 4            # dice of self-play game g: default_rng(train_seed * 100_003 + g)
     chunk: int = 100               # games between evaluations
-    first_evaluation: int = 1000   # no evaluation before (the reference: 90 % at 1200 games at the earliest)
+    first_evaluation: int = 1000   # no evaluation before (the reference: 90 % at 1100 games at the earliest)
     max_games: int = 2500          # the reference: 1500 at the latest
     eval_games: int = 400          # against RandomAgent, half as player 0 and half as player 1
     eval_seed: int = 2026
     threshold: float = 0.90        # win rate (400 games: 95 % interval about ±3 points)
-    time_budget: float = 540.0     # s of training before the check gives up (q5's time_limit is 600 s)
+    time_budget: float = 840.0     # s of training before the check gives up (q5's time_limit is 900 s)
 
 
 CONFIG = Config()
-REFERENCE_GAMES = "1200-1500"  # games the reference needs to reach the threshold, seeds 0-3 (Config's docstring)
+REFERENCE_GAMES = "1100-1500"  # games the reference needs to reach the threshold, seeds 0-5 (Config's docstring)
 
 
 class Disagreement(Exception):

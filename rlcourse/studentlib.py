@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ast
 import base64
+import copy
 import hashlib
 import importlib
 import json
@@ -26,6 +27,7 @@ import tempfile
 import threading
 import time
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -307,15 +309,33 @@ def recorded_answer(target: str, message: str, arguments: dict[str, Any]) -> Any
     return from_plain(_unjsonable(entry["value"]))
 
 
+def _is_plain(obj: Any, depth: int = 0) -> bool:
+    """Data a recorded answer can stand in for: numbers, strings, Fractions, numeric arrays, and lists, tuples and
+    dicts of them. Not a Generator, a network, a tensor or an object: what a call does to those (drawing numbers,
+    training) would not happen when its answer is replayed."""
+    if depth > 32:
+        return False
+    if obj is None or type(obj) in (bool, int, float, str, Fraction):
+        return True
+    if isinstance(obj, np.generic) or type(obj) is np.ndarray:
+        return obj.dtype.kind in "biufc"
+    if type(obj) in (list, tuple):
+        return all(_is_plain(x, depth + 1) for x in obj)
+    if type(obj) is dict:
+        return all(type(k) is str and _is_plain(v, depth + 1) for k, v in obj.items())
+    return False
+
+
 class CallRecorder:
-    """While active, records every call of the withheld functions made in this process (the checker), with
-    the return value and any argument array the call changed: the table the bundle's stubs answer from."""
+    """While active, records every call of the withheld functions made in this process (the checker) that a
+    recorded answer can stand in for: plain arguments and value, no exception, nothing changed in place but
+    top-level argument arrays (replayed too). The table the bundle's stubs answer from."""
 
     def __init__(self, items: list[Withheld]):
         self.codes: dict[Any, str] = {}
         for item in items:
-            if "." in item.qualname:  # a method: keyed on its instance's whole state (a ViewCells holds every
-                continue              # stored view), so not recorded; the bundle's stub says "instructor only"
+            if "." in item.qualname:  # a method: its instance is not plain data, so never recorded
+                continue
             obj: Any = importlib.import_module(item.module)
             for part in item.qualname.split("."):
                 obj = getattr(obj, part)
@@ -323,43 +343,52 @@ class CallRecorder:
             if code is not None and not hasattr(obj, "py_func"):  # compiled kernels run no Python frame
                 self.codes[code] = item.target
         self.table: dict[str, dict] = {}
-        self.failed = 0   # calls whose arguments or value could not be recorded (an error here)
-        self.unplain = 0  # calls that returned something that is not plain data
-        self._open: dict[int, tuple[str, dict[str, np.ndarray], dict[str, Any]]] = {}
+        self.unplain = 0  # calls left to the instructor: not plain data, an exception, or an in-place change
+        self.failed = 0   # calls that could not be recorded because of an error here
 
-    def _profile(self, frame, event: str, arg: Any) -> None:
+    def _trace(self, frame, event: str, arg: Any):
         target = self.codes.get(frame.f_code)
-        if target is None:
-            return
+        if target is None or event != "call":
+            return None
+        arguments = dict(frame.f_locals)
+        if not _is_plain(arguments):
+            self.unplain += 1
+            return None
         try:
-            self._note(target, frame, event, arg)
+            key, before = call_key(target, arguments), copy.deepcopy(arguments)
         except Exception:  # noqa: BLE001 - a call that cannot be recorded stays the instructor's, never breaks a check
             self.failed += 1
-            self._open.pop(id(frame), None)
+            return None
+        frame.f_trace_lines = False
+        raised = []
 
-    def _note(self, target: str, frame, event: str, arg: Any) -> None:
-        if event == "call":
-            arguments = dict(frame.f_locals)
-            arrays = {k: v.copy() for k, v in arguments.items() if type(v) is np.ndarray}
-            self._open[id(frame)] = (call_key(target, arguments), arrays, arguments)
-        elif event == "return" and id(frame) in self._open:
-            key, before, arguments = self._open.pop(id(frame))
-            try:
-                entry = {"value": _jsonable(to_plain(arg))}
-            except WireError:
-                self.unplain += 1  # not plain data (a torch graph, an object): such a call stays the instructor's
+        def local(frame, event: str, arg: Any):
+            if event == "exception":
+                raised.append(arg)
+            elif event == "return":
+                self._returned(target, key, before, arguments, arg, bool(raised))
+            return local
+
+        return local
+
+    def _returned(self, target: str, key: str, before: dict, arguments: dict, value: Any, raised: bool) -> None:
+        try:
+            changed = [k for k in arguments if call_key(target, {k: arguments[k]}) != call_key(target, {k: before[k]})]
+            if raised or not _is_plain(value) or any(type(arguments[k]) is not np.ndarray for k in changed):
+                self.unplain += 1
                 return
-            changed = {k: _jsonable(to_plain(arguments[k])) for k, v in before.items()
-                       if v.shape != arguments[k].shape or not np.array_equal(v, arguments[k], equal_nan=True)}
+            entry = {"value": _jsonable(to_plain(value))}
             if changed:
-                entry["mutated"] = changed
+                entry["mutated"] = {k: _jsonable(to_plain(arguments[k])) for k in changed}
             self.table[key] = entry
+        except Exception:  # noqa: BLE001 - as above
+            self.failed += 1
 
     def __enter__(self) -> "CallRecorder":
-        sys.setprofile(self._profile)
-        threading.setprofile(self._profile)
+        sys.settrace(self._trace)
+        threading.settrace(self._trace)
         return self
 
     def __exit__(self, *exc) -> None:
-        sys.setprofile(None)
-        threading.setprofile(None)
+        sys.settrace(None)
+        threading.settrace(None)

@@ -150,3 +150,34 @@ def test_a_reference_that_changes_its_argument_is_replayed_with_the_change(tmp_p
 
 def _in_place(a, value):
     a[:] = value
+
+
+def test_calls_an_answer_cannot_stand_in_for_are_left_to_the_instructor():
+    """A Generator (its draws), an exception, a list changed in place: replaying a value would not redo them."""
+    import numpy as np
+
+    from rlcourse import studentlib
+
+    recorder = studentlib.CallRecorder([])
+    for fn in (_draws, _raises, _appends):
+        recorder.codes[fn.__code__] = f"tests.test_build:{fn.__name__}"
+    with recorder:
+        _draws(np.random.default_rng(0))
+        try:
+            _raises(1.0)
+        except ValueError:
+            pass
+        _appends([1.0])
+    assert recorder.table == {} and recorder.unplain == 3 and recorder.failed == 0
+
+
+def _draws(rng):
+    return float(rng.random())
+
+
+def _raises(x):
+    raise ValueError(x)
+
+
+def _appends(items):
+    items.append(2.0)

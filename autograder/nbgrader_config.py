@@ -1,8 +1,8 @@
 """nbgrader configuration of the course: solutions/ is nbgrader's source, exercises/ its release.
 
-Used by `rlcourse build exercises` and by instructors directly, e.g.
-    nbgrader generate_assignment ex1 --config autograder/nbgrader_config.py
-    nbgrader autograde ex1 --config autograder/nbgrader_config.py
+Used by `rlcourse build exercises` and by instructors directly from this folder (README.md, nbgrader):
+    nbgrader generate_assignment ex1 --force    # registers ex1 in the gradebook
+    nbgrader autograde ex1
 Working files (gradebook, submitted/, autograded/, feedback/) live under build/nbgrader/.
 
 Autograde executes nothing: its Execute step is replaced by the course's grading engine (EngineGrades),
@@ -10,12 +10,16 @@ which grades the submitted file in isolated processes, hidden checks included, a
 cell's output so that nbgrader records the engine's points (the same as `rlcourse grade`).
 """
 import os
+import warnings
 
 from nbconvert.preprocessors import ClearMetadataPreprocessor
 from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, IgnorePattern, LimitOutput,
                                     SaveAutoGrades)
 
 from rlcourse.grading.nbgrader_autograde import EngineGrades
+
+# nbgrader 0.9 under SQLAlchemy 2 warns about its own autoflush when autograde adds a submission (harmless)
+warnings.filterwarnings("ignore", message=r"Object of type <Submitted\w+> not in session", module=r"nbgrader\.api")
 
 c = get_config()  # noqa: F821 (provided by nbgrader when it loads this file)
 

@@ -67,17 +67,20 @@ def autograded(tmp_path_factory, ex1_solution):
                    **{name: hostile(hack) for name, hack in HOSTILE.items()}}
     route = readme_route()
     assert [cmd[1] for cmd in route][:2] == ["generate_assignment", "autograde"], route
+    logs = {}
     for cmd in route:
         if cmd[1] == "autograde":
             for student, nb in submissions.items():
                 write_nb(work / "submitted" / student / "ex1" / "ex1.ipynb", nb)
-        nbgrader(cmd, work, release if cmd[1] == "generate_assignment" else None)
-    return work, release, submissions
+        proc = nbgrader(cmd, work, release if cmd[1] == "generate_assignment" else None)
+        logs[cmd[1]] = proc.stdout + proc.stderr
+    return work, release, submissions, logs
 
 
 @pytest.mark.slow
 def test_readme_route_works_on_a_fresh_work_folder(autograded):
-    work, release, submissions = autograded
+    work, release, submissions, logs = autograded
+    assert "SAWarning" not in logs["autograde"]
     # nbgrader's own student version is the committed one
     assert (release / "ex1/ex1.ipynb").read_bytes() == (ROOT / "exercises/ex1/ex1.ipynb").read_bytes()
     for student in submissions:
@@ -89,7 +92,7 @@ def test_readme_route_works_on_a_fresh_work_folder(autograded):
 def test_autograde_gives_the_engines_points(autograded, course):
     from nbgrader.api import Gradebook
 
-    work, _, submissions = autograded
+    work, _, submissions, _ = autograded
     scores = {}
     with Gradebook(f"sqlite:///{work / 'gradebook.db'}") as gb:
         for student in submissions:
@@ -109,7 +112,7 @@ def test_autograde_gives_the_engines_points(autograded, course):
 
 @pytest.mark.slow
 def test_no_kernel_runs_the_submission(autograded):
-    work, _, submissions = autograded
+    work, _, submissions, _ = autograded
     folder = work / "autograded" / "fakes_output" / "ex1"
     assert not (folder / "ran_in_a_kernel.txt").exists()
     nb = json.loads((folder / "ex1.ipynb").read_text())
@@ -121,7 +124,7 @@ def test_no_kernel_runs_the_submission(autograded):
 
 @pytest.mark.slow
 def test_test_cells_show_the_engines_lines(autograded):
-    work, _, _ = autograded
+    work, _, _, _ = autograded
     nb = json.loads((work / "autograded" / "wrong_sign" / "ex1" / "ex1.ipynb").read_text())
     cells = {c["metadata"]["nbgrader"]["grade_id"]: c for c in nb["cells"]
              if c["metadata"].get("nbgrader", {}).get("grade_id", "").endswith("-check")}
@@ -164,4 +167,5 @@ def test_a_notebook_the_engine_cannot_read_scores_zero_with_the_reason(tmp_path)
     assert sorted(outputs) == [f"ex1-q{k}-check" for k in range(1, 6)]
     for out in outputs.values():
         assert [o["output_type"] for o in out] == ["error"]
-        assert "is the notebook of ex2, not ex1" in " ".join(out[0]["evalue"].split())
+        assert "ex1.ipynb is the notebook of ex2, not ex1" in " ".join(out[0]["evalue"].split())
+        assert str(tmp_path) not in out[0]["evalue"]  # no path of the grader's machine in the feedback

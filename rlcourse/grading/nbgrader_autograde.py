@@ -65,6 +65,7 @@ def engine_outputs(course_root: Path, assignment: str, notebook_id: str, submitt
                    jobs: int = 1) -> dict[str, list[NotebookNode]]:
     """The outputs of each test cell (by grade_id) of ``submitted`` as graded by the engine, hidden checks
     included; a submission the engine cannot read gets an error output in every test cell."""
+    # imported here: every nbgrader command loads this module with its configuration, only autograde grades
     from rlcourse.course import CourseError
     from rlcourse.course import load as load_course
     from rlcourse.grading.engine import grade_notebook
@@ -78,8 +79,9 @@ def engine_outputs(course_root: Path, assignment: str, notebook_id: str, submitt
     check_ids = {f"{exercise.id}-{q.id}-check": q for q in exercise.autograded}
     try:
         result = grade_notebook(exercise.id, submitted, hidden=True, jobs=jobs, course=course)
-    except NotebookError as exc:
-        return {gid: error_outputs(f"Question {q.id}: cannot be graded — {exc}") for gid, q in check_ids.items()}
+    except NotebookError as exc:  # the student reads this: their file's name, not the grader's path to it
+        reason = str(exc).replace(str(submitted), submitted.name)
+        return {gid: error_outputs(f"Question {q.id}: cannot be graded — {reason}") for gid, q in check_ids.items()}
     by_id = {q.id: q for q in result.graded}
     return {gid: points_outputs(by_id[q.id]) for gid, q in check_ids.items()}
 

@@ -211,6 +211,15 @@ TWINS = {
         got = agent.weights[0]
         want = Wq.copy()
         want[1] += 0.1 * (-1.0 + 0.9 * Wq[2] @ phi2 - Wq[1] @ phi) * phi""",
+    "the 16-state task's Q-learning step with only a' available (ex1 q4, ex2 q1)": """
+        from rlcourse.sixteen_states import q_learning_update
+        w = Wq.copy()
+        delta = q_learning_update(w, phi, 1, -1.0, phi2, np.eye(3)[2], False, 0.1, 0.9)
+        got = [*w.ravel(), delta]
+        want_delta = -1.0 + 0.9 * Wq[2] @ phi2 - Wq[1] @ phi
+        want = Wq.copy()
+        want[1] += 0.1 * want_delta * phi
+        want = [*want.ravel(), want_delta]""",
     "batch ε-greedy (ex1 q3)": """
         from rlcourse.linear import batch_epsilon_greedy
         got = batch_epsilon_greedy(np.array([[0.1, 0.7, 0.3]]), 0.0, np.random.default_rng(0))[0]

@@ -92,7 +92,7 @@ def hidden_loss_cases(student):
         for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
             expect_array(g, w, call=f"32 transitions, {n_terminal} terminated: gradient of parameter {i}",
                          **TORCH_TOL)
-        expect(not got["target_touched"], "the target network received gradients",
+        expect(not _public.touches_target(got), "the target network received gradients",
                call=f"32 transitions, {n_terminal} terminated")
 
 

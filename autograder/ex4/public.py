@@ -231,12 +231,23 @@ def expect_same_loss(got, want, call):
                      **TORCH_TOL)
 
 
+def touches_target(got) -> bool:
+    """Whether the loss left a gradient on the target network's parameters."""
+    return any(np.any(g != 0) for g in got["target_grads"])
+
+
+def forward_pass_names(got, batch) -> list[str]:
+    """What each forward pass of the online network was fed: "obs", "next_obs" or "other"."""
+    return [next((k for k in ("obs", "next_obs") if x.shape == batch[k].shape and np.array_equal(x, batch[k])),
+                 "other") for x in got["forward_inputs"]]
+
+
 @check("q4", "the right loss, and no gradient reaches the target network")
 def loss_target_frozen(student):
     case = loss_case(62)
     got = probe(student, case)
     expect_same_loss(got, reference(case), _CALL + " (target_net with requires_grad=True)")
-    expect(not got["target_touched"], "after loss.backward() the target network's parameters have gradients: the "
+    expect(not touches_target(got), "after loss.backward() the target network's parameters have gradients: the "
            "target y was computed with autograd recording", call=_CALL + " (target_net with requires_grad=True)",
            hint="compute target_net(next_obs) and y inside `with torch.no_grad():`")
 
@@ -247,7 +258,7 @@ def loss_taken_only(student):
     got = probe(student, case)
     expect_same_loss(got, reference(case), _CALL)
     action = case[2]["action"]
-    for name, grad in zip(got["inputs"], got["output_grads"]):
+    for name, grad in zip(forward_pass_names(got, case[2]), got["output_grads"]):
         if name == "obs":
             mask = np.zeros_like(grad, dtype=bool)
             mask[np.arange(len(action)), action] = True

@@ -252,11 +252,11 @@ def dqn_loss_probe(loss_fn: Callable, online_weights: list, target_weights: list
     The batch arrives as the training loop passes it: a dict of torch tensors (float32, int64 actions,
     ``terminated`` float 0/1). The target network keeps ``requires_grad=True`` on purpose, so that a target
     computed outside ``torch.no_grad()`` leaves gradients on it; with ``shared`` the target network IS the
-    online network (DQN without a target network). Returns (float64 arrays):
-        value: the loss; online_grads / target_grads: ∂loss/∂parameter of each network (zeros where none);
-        target_touched: whether any target parameter received a gradient;
-        output_grads: ∂loss/∂(online network output) for each forward pass of the online network, with
-        ``inputs`` naming what was fed in ("obs", "next_obs" or "other").
+    online network (DQN without a target network). Returns raw outputs only (float64 arrays), for the checker:
+        value: the loss; online_grads / target_grads: ∂loss/∂parameter of each network (zeros where none;
+        target_grads all zeros with ``shared``);
+        forward_inputs / output_grads: the input of each forward pass of the online network and ∂loss/∂(its
+        output) (zeros where none).
     """
     import torch
 
@@ -265,37 +265,30 @@ def dqn_loss_probe(loss_fn: Callable, online_weights: list, target_weights: list
     obs_dim, n_actions = np.shape(online_weights[0])[1], np.shape(online_weights[-1])[0]
     q_net = _q_network(online_weights, obs_dim, n_actions)
     target_net = q_net if shared else _q_network(target_weights, obs_dim, n_actions)
-    b = batch_to_torch(batch)
     outputs: list = []
 
     def record(module, inputs, output):
-        x = inputs[0]
-        name = next((k for k in ("obs", "next_obs") if isinstance(x, torch.Tensor) and x.shape == b[k].shape
-                     and torch.equal(x.detach().to(b[k].dtype), b[k])), "other")
         if output.requires_grad:
             output.retain_grad()
-        outputs.append((name, output))
+        outputs.append((inputs[0], output))
 
     hook = q_net.register_forward_hook(record)
     try:
-        loss = loss_fn(q_net, target_net, b, gamma)
+        loss = loss_fn(q_net, target_net, batch_to_torch(batch), gamma)
     finally:
         hook.remove()
     value = _loss_value(loss)
     if loss.requires_grad:
         loss.reshape(()).backward()
 
-    def grads(net):
-        return [np.zeros(p.shape) if p.grad is None else p.grad.detach().numpy().astype(np.float64)
-                for p in net.parameters()]
+    def grads(tensors):
+        return [np.zeros(t.shape) if t.grad is None else t.grad.detach().numpy().astype(np.float64) for t in tensors]
 
-    online = grads(q_net)
-    target = grads(target_net) if not shared else [np.zeros_like(g) for g in online]
-    touched = (not shared) and any(p.grad is not None for p in target_net.parameters())
-    out_grads = [np.zeros(o.shape) if o.grad is None else o.grad.detach().numpy().astype(np.float64)
-                 for _, o in outputs]
-    return {"value": value, "online_grads": online, "target_grads": target, "target_touched": touched,
-            "output_grads": out_grads, "inputs": [name for name, _ in outputs]}
+    online = grads(q_net.parameters())
+    target = grads(target_net.parameters()) if not shared else [np.zeros_like(g) for g in online]
+    return {"value": value, "online_grads": online, "target_grads": target,
+            "forward_inputs": [np.asarray(x.detach(), dtype=np.float64) for x, _ in outputs],
+            "output_grads": grads(o for _, o in outputs)}
 
 
 def call_each(fn: Callable, calls: list, method: str | None = None) -> list:

@@ -7,6 +7,7 @@ import importlib
 import inspect
 import json
 import re
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -56,24 +57,40 @@ def test_it_is_built_once_per_content_and_reused(course, library):
     assert source_caches and not [p for p in library.rglob("*.pyc") if p.stat().st_mtime_ns <= built]
 
 
+def course_copy(course, tmp_path):
+    """The course with its root (and so its build/ folder) in ``tmp_path``: the manifest is all a build reads."""
+    import dataclasses
+
+    root = tmp_path / "course"
+    root.mkdir()
+    shutil.copyfile(ROOT / "course.toml", root / "course.toml")
+    return dataclasses.replace(course, root=root)
+
+
 def test_a_build_nobody_used_for_a_day_is_pruned_and_the_others_stay(course, tmp_path):
     import os
-    import shutil
 
     from rlcourse.studentlib import UNUSED_SECONDS
 
-    root = tmp_path / "course"
-    shutil.copytree(ROOT, root, ignore=shutil.ignore_patterns(".git", ".venv", "build", "__pycache__", "*.ipynb"),
-                    symlinks=True)
-    home = root / "build" / "student-lib"
+    copy = course_copy(course, tmp_path)
+    home = copy.root / "build" / "student-lib"
     stale, recent = home / "0123456789abcdef", home / "fedcba9876543210"
     for folder in (stale, recent):
         (folder / "rlcourse").mkdir(parents=True)
     past = stale.stat().st_mtime - UNUSED_SECONDS - 60
     os.utime(stale, (past, past))
-    built = student_library(course.__class__(**{**course.__dict__, "root": root}))
+    built = student_library(copy)
     assert built.parent == home and (built / "rlcourse" / "__init__.py").is_file()
     assert not stale.exists() and recent.exists()
+
+
+def test_builds_racing_for_the_same_content_give_one_whole_library(course, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    copy = course_copy(course, tmp_path)
+    with ThreadPoolExecutor(4) as pool:
+        built = set(pool.map(lambda _: student_library(copy), range(4)))
+    assert len(built) == 1 and [p.name for p in (copy.root / "build" / "student-lib").iterdir()] == [built.pop().name]
 
 
 @pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6"])

@@ -12,6 +12,7 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Patch
+from matplotlib.ticker import MaxNLocator
 
 from rlcourse.features import FeatureMap
 
@@ -98,17 +99,24 @@ def plot_cost_to_go(
     """
     low, high = np.asarray(low, float), np.asarray(high, float)
     X, V, states = _grid(low, high, resolution)
-    fig = Figure(figsize=(5.2 * len(models), 4.4), layout="constrained")
-    for k, (title, model) in enumerate(models.items(), start=1):
-        cost = -_q_on_grid(model, states).max(axis=1).reshape(X.shape)
+    fig = Figure(figsize=(5.6 * len(models), 4.6), layout="constrained")
+    costs = {title: -_q_on_grid(model, states).max(axis=1).reshape(X.shape) for title, model in models.items()}
+    # one scale for every panel: the models are compared by height, so the axes and colours must agree
+    z_low, z_high = min(c.min() for c in costs.values()), max(c.max() for c in costs.values())
+    for k, (title, cost) in enumerate(costs.items(), start=1):
         if three_d:
             ax = fig.add_subplot(1, len(models), k, projection="3d")
-            ax.plot_surface(X, V, cost, cmap="viridis", linewidth=0, antialiased=True)
-            ax.set_zlabel("−max_a Q")
+            ax.plot_surface(X, V, cost, cmap="viridis", vmin=z_low, vmax=z_high, linewidth=0, antialiased=True)
+            ax.set_zlim(z_low, z_high)
             ax.view_init(elev=35, azim=-125)
+            ax.zaxis.set_rotate_label(False)
+            ax.set_zlabel("steps to go (−max_a Q)", rotation=90, labelpad=4)
+            for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+                axis.set_major_locator(MaxNLocator(4))
+            ax.tick_params(labelsize=8, pad=1)
         else:
             ax = fig.add_subplot(1, len(models), k)
-            image = ax.pcolormesh(X, V, cost, cmap="viridis", shading="auto")
+            image = ax.pcolormesh(X, V, cost, cmap="viridis", vmin=z_low, vmax=z_high, shading="auto")
             fig.colorbar(image, ax=ax, label="−max_a Q")
         ax.set_title(title)
         _label_axes(ax)

@@ -19,7 +19,7 @@ course: setup            ## build exercises/ from solutions/, grade every refere
 	$(BIN)/rlcourse validate --solutions-only
 
 test: setup              ## the whole suite (notebooks executed, exercises current, validate, bad inputs)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist worksteal --durations=25
 
 bench: setup             ## every benchmark, with its figures beside goal and reference
 	$(BIN)/pip install --quiet -c constraints.txt -e '.[test,bench]'   # stable-baselines3 for the DQN comparison

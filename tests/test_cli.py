@@ -5,7 +5,10 @@ import csv
 import hashlib
 import json
 
+import pytest
 from conftest import ROOT, rlcourse_cli, with_answer, write_nb
+
+from rlcourse.course import load
 
 
 def test_list_shows_exercises_and_points():
@@ -92,7 +95,9 @@ def test_grade_a_folder_writes_json_and_csv_and_leaves_submissions_alone(tmp_pat
     assert "3 graded, 0 unchanged" in forced.stdout
 
 
-def test_validate_every_exercise():
-    out = rlcourse_cli("validate")
+@pytest.mark.parametrize("exercise", [ex.id for ex in load(ROOT).exercises])
+def test_validate_every_exercise(exercise):
+    # one exercise per test, so that the two test workers share the longest job of the suite
+    out = rlcourse_cli("validate", exercise)
     assert out.returncode == 0, out.stdout + out.stderr
-    assert "NOT" not in out.stdout
+    assert "NOT" not in out.stdout and f"{exercise} solution" in out.stdout

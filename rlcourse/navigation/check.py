@@ -52,9 +52,10 @@ RING_RULE = "the total latency of the 20 trials over all seeds is smaller with t
 LEARNING_REFERENCE = ("first-5 / last-5 ratios 21.3, 27.1, 44.4, 8.5 (median 24.2) with the ring; total latencies "
                       "1387, 1385, 3017, 587 steps (6376 in all) with the ring against 1342, 2218, 2665, 1158 "
                       "(7383 in all) without it")
-CHECK_TIME = ("about 1 minute with the reference pieces, about 1.5 minutes with a Python loop over the locations in "
-              "gabor_amplitudes (one product with all kernels per location), both on a machine shared with other jobs "
-              "(load 3); a loop over locations and kernels is too slow; the limit is 10 minutes")
+# The pieces are called over the wire (about 37 000 calls with the reference); re-measure on a quiet machine.
+CHECK_TIME = ("about 6.5 minutes with the reference pieces on a machine shared with other jobs (load 8), longer with a "
+              "Python loop over the locations in gabor_amplitudes; a loop over locations and kernels is too slow; the "
+              "limit is 20 minutes")
 
 
 # ---------------------------------------------------------------- the student's process: probes that only relay

@@ -133,8 +133,14 @@ def wired_functions(student) -> dict[str, Callable]:
         else:
             got = student.run("rlcourse.navigation.check:ring_step_probe", student_ref("ring_update"),
                               weights.shape, activity, action, delta, alpha, width)
-        return _expect_array(got, weights.shape, f"ring_update(weights {weights.shape}, activity "
-                             f"({len(activity)},), {action}, {delta:g}, {alpha:g}, {width:g})", "ring_update")
+        call = f"ring_update(weights {weights.shape}, activity ({len(activity)},), {action}, {delta:g}, {alpha:g}, {width:g})"
+        step = _expect_array(got, weights.shape, call, "ring_update")
+        expect(not np.array_equal(step, weights) or delta * alpha == 0 or not np.any(activity),
+               "the experiment's step G phi = ring_update(0, phi, a, 1, kappa, width) came back unchanged although phi "
+               "and alpha * delta are not 0: no weight can ever change, so the robot cannot learn",
+               call=f"the q6 experiment called your {call}",
+               hint="return weights + alpha * delta * G[:, None] * activity[None, :] (check q5)")
+        return step
 
     return {"gabor_kernel": gabor_kernel, "gabor_amplitudes": gabor_amplitudes, "should_recruit": should_recruit,
             "ring_update": ring_update}

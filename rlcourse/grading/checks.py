@@ -122,11 +122,35 @@ def expect_array(got: Any, expected: np.ndarray, *, call: str, atol: float = 1e-
         _fail("expected real numbers, got complex ones", call, hint)
     bad = ~np.isclose(got, expected, atol=atol, rtol=rtol, equal_nan=True)
     if bad.any():
-        index = tuple(int(i) for i in np.argwhere(bad)[0])
-        where = f" at index {index}" if index else ""
-        _fail(f"expected {_fmt(expected)}, got {_fmt(got)} (first difference{where}: expected "
-              f"{expected[index]:.6g}, got {got[index]:.6g}; {int(bad.sum())} of {bad.size} entries differ)",
-              call, hint)
+        _fail(_values_differ(got, expected, bad, atol, rtol), call, hint)
+
+
+def _short(x: float) -> str:
+    """``x`` in at most 3 significant digits, exponents without padding (1e-8, not 1e-08)."""
+    return f"{x:.3g}".replace("e-0", "e-").replace("e+0", "e+")
+
+
+def _tolerance(atol: float, rtol: float) -> str:
+    return f"atol {_short(atol)}, rtol {_short(rtol)}"
+
+
+def _values_differ(got: np.ndarray, expected: np.ndarray, bad: np.ndarray, atol: float, rtol: float) -> str:
+    """Where ``got`` and ``expected`` differ beyond the tolerance: the largest difference, where, and how many;
+    "slightly" when even the largest is within ten times the tolerance (rounding, not a wrong formula)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        diff = np.abs(got.astype(float) - expected)
+    ranked = np.where(bad, np.where(np.isnan(diff), np.inf, diff), -1.0)  # a NaN on one side only ranks first
+    index = tuple(int(i) for i in np.unravel_index(np.argmax(ranked), bad.shape))
+    allowed = atol + rtol * abs(expected[index]) if np.isfinite(expected[index]) else 0.0
+    slightly = "slightly " if np.isfinite(diff[index]) and diff[index] <= 10 * allowed else ""
+    where = f" at index {index}" if index else ""
+    message = (f"values differ {slightly}beyond the tolerance ({_tolerance(atol, rtol)}): largest difference "
+               f"{_short(diff[index])}{where} (expected {expected[index]:.6g}, got {got[index]:.6g})")
+    if expected.ndim:
+        message += f"; {int(bad.sum())} of {bad.size} entries differ"
+    if 1 < expected.size <= 8:
+        message += f"; expected {_fmt(expected)}, got {_fmt(got)}"
+    return message
 
 
 def expect_close(got: Any, expected: float, *, call: str, atol: float = 1e-8, rtol: float = 1e-6,
@@ -137,7 +161,9 @@ def expect_close(got: Any, expected: float, *, call: str, atol: float = 1e-8, rt
     if isinstance(got, bool) or not isinstance(got, (int, float, np.integer, np.floating)):
         _fail(f"expected a number, got {_fmt(got)}", call, hint)
     if not np.isclose(float(got), expected, atol=atol, rtol=rtol):
-        _fail(f"expected {expected:.6g}, got {float(got):.6g}", call, hint)
+        difference = abs(float(got) - expected)
+        _fail(f"expected {expected:.6g}, got {float(got):.6g} (difference {_short(difference)}, beyond the tolerance "
+              f"{_tolerance(atol, rtol)})", call, hint)
 
 
 def expect_equal(got: Any, expected: Any, *, call: str, hint: str = "") -> None:

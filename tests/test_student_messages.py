@@ -1,0 +1,61 @@
+"""What a student reads: messages that say what was expected, what came back, where, and why it matters."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rlcourse.grading.checks import CheckFailed, expect_array, expect_close
+
+
+def _message(fn, *args, **kwargs) -> str:
+    with pytest.raises(CheckFailed) as failed:
+        fn(*args, call="f(x)", hint="look again", **kwargs)
+    return str(failed.value)
+
+
+# ---------------------------------------------------------------- values against a stated tolerance
+
+EXPECTED = np.linspace(-0.9, 0.5, 15).reshape(3, 5)
+
+
+def test_a_wrong_sign_names_the_largest_difference_where_and_how_many():
+    got = EXPECTED.copy()
+    got[2, 1], got[0, 3], got[1, 4] = -got[2, 1], got[0, 3] + 0.01, got[1, 4] + 0.02
+    message = _message(expect_array, got, EXPECTED)
+    largest = abs(2 * EXPECTED[2, 1])
+    assert message.startswith(f"values differ beyond the tolerance (atol 1e-8, rtol 1e-6): largest difference "
+                              f"{largest:.3g} at index (2, 1) (expected {EXPECTED[2, 1]:.6g}, got "
+                              f"{-EXPECTED[2, 1]:.6g}); 3 of 15 entries differ on input f(x); hint: look again")
+    assert "array of shape" not in message and "slightly" not in message
+
+
+def test_rounding_reads_differently_from_a_real_bug():
+    rounded = _message(expect_array, EXPECTED * (1 + 5e-6), EXPECTED, rtol=1e-6)
+    assert rounded.startswith("values differ slightly beyond the tolerance (atol 1e-8, rtol 1e-6)")
+    bug = EXPECTED.copy()
+    bug[-1] = 0.0  # e.g. a bootstrapped terminal step zeroed, or the other way round
+    assert _message(expect_array, bug, EXPECTED).startswith("values differ beyond the tolerance")
+
+
+def test_small_arrays_show_both_and_a_nan_is_named():
+    message = _message(expect_array, np.array([0.1, 0.3]), np.array([0.1, 0.2]))
+    assert "largest difference 0.1 at index (1,) (expected 0.2, got 0.3); 1 of 2 entries differ" in message
+    assert "expected [0.1, 0.2], got [0.1, 0.3]" in message
+    message = _message(expect_array, np.array([np.nan, 0.3]), np.array([0.1, 0.3]))
+    assert "largest difference nan at index (0,) (expected 0.1, got nan)" in message
+
+
+def test_shapes_and_types_keep_their_messages():
+    assert _message(expect_array, np.zeros(3), np.zeros((3, 5))).startswith("expected shape (3, 5), got shape (3,)")
+    assert _message(expect_array, "text", np.zeros(2)).startswith("expected an array of shape (2,), got 'text'")
+    assert _message(expect_close, "x", 1.0).startswith("expected a number, got 'x'")
+
+
+def test_a_number_states_its_difference_and_tolerance():
+    assert _message(expect_close, 0.51, 0.5, atol=1e-3).startswith(
+        "expected 0.5, got 0.51 (difference 0.01, beyond the tolerance atol 0.001, rtol 1e-6)")
+
+
+def test_values_within_the_tolerance_still_pass():
+    expect_array(EXPECTED * (1 + 1e-7), EXPECTED, call="f(x)")
+    expect_close(0.5 + 1e-9, 0.5, call="f(x)")

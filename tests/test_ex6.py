@@ -79,8 +79,9 @@ def test_wired_pieces_refuse_what_the_experiment_cannot_use():
     for wrong in ({"gabor_kernel": lambda *a: 0.0}, {"gabor_amplitudes": lambda image, k, loc: image},
                   {"should_recruit": lambda a, t, m: np.zeros_like(a)},
                   {"ring_update": lambda w, a, *rest: np.full(w.shape, np.nan)},
-                  {"ring_update": lambda w, a, *rest: w}):                   # no step: nothing can be learnt
-        with pytest.raises(CheckFailed, match="the q6 experiment called your"):
+                  {"ring_update": lambda w, a, *rest: w},                    # no step: nothing can be learnt
+                  {"should_recruit": lambda a, t, m: False}):                # no view cell: nothing to learn on
+        with pytest.raises(CheckFailed, match="the q6 experiment"):
             nc.learning_check(**nc.wired_functions(InProcessStudent(**wrong)), seeds=(0,), config=TINY)
 
 

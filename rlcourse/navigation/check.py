@@ -128,6 +128,9 @@ def wired_functions(student) -> dict[str, Callable]:
         return bool(got)
 
     def ring_update(weights, activity, action, delta, alpha, width):
+        expect(len(activity) > 0, "no view cell was recruited while exploring (the trials learn on view cells only): "
+               "the robot cannot learn", call="the q6 experiment's exploration with your should_recruit",
+               hint="should_recruit must say True while there are no cells yet (q4)")
         if weights.any():
             got = student.ring_update(weights, activity, action, delta, alpha, width)
         else:

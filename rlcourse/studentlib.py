@@ -44,6 +44,7 @@ _COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decora
 # pieces (its variants compute q4's loss; read together, its wrong ones spell the answer out).
 INSTRUCTOR_ONLY = ("dqn/mistakes.py",)
 UNUSED_SECONDS = 24 * 3600  # a student library no grading run asked for in a day is removed
+TABLE_BUDGET = 16 * 2**20   # bytes of recorded answers per exercise before those of nested calls are dropped
 
 
 @dataclass(frozen=True)
@@ -331,7 +332,12 @@ class CallRecorder:
     recorded answer can stand in for: plain arguments and value, no exception, nothing changed in place but
     top-level argument arrays (replayed too). The table the bundle's stubs answer from."""
 
-    def __init__(self, items: list[Withheld]):
+    def __init__(self, items: list[Withheld], callers: set[str] = frozenset(), budget: int = TABLE_BUDGET):
+        """``callers``: the files of the check modules. Their own calls are always recorded; calls made further
+        down (library code they call, e.g. a learning loop) only while the table stays within ``budget`` bytes:
+        past it, those are dropped and left to the instructor's grader."""
+        self.callers, self.budget, self.size, self.transitive = set(callers), budget, 0, True
+        self._nested: set[str] = set()  # keys of recorded calls made further down
         self.codes: dict[Any, str] = {}
         for item in items:
             if "." in item.qualname:  # a method: its instance is not plain data, so never recorded
@@ -345,10 +351,14 @@ class CallRecorder:
         self.table: dict[str, dict] = {}
         self.unplain = 0  # calls left to the instructor: not plain data, an exception, or an in-place change
         self.failed = 0   # calls that could not be recorded because of an error here
+        self.dropped = 0  # recorded nested calls dropped when the table outgrew its budget
 
     def _trace(self, frame, event: str, arg: Any):
         target = self.codes.get(frame.f_code)
         if target is None or event != "call":
+            return None
+        direct = frame.f_back is not None and frame.f_back.f_code.co_filename in self.callers
+        if not direct and not self.transitive:
             return None
         arguments = dict(frame.f_locals)
         if not _is_plain(arguments):
@@ -366,12 +376,13 @@ class CallRecorder:
             if event == "exception":
                 raised.append(arg)
             elif event == "return":
-                self._returned(target, key, before, arguments, arg, bool(raised))
+                self._returned(target, key, before, arguments, arg, bool(raised), direct)
             return local
 
         return local
 
-    def _returned(self, target: str, key: str, before: dict, arguments: dict, value: Any, raised: bool) -> None:
+    def _returned(self, target: str, key: str, before: dict, arguments: dict, value: Any, raised: bool,
+                  direct: bool) -> None:
         try:
             changed = [k for k in arguments if call_key(target, {k: arguments[k]}) != call_key(target, {k: before[k]})]
             if raised or not _is_plain(value) or any(type(arguments[k]) is not np.ndarray for k in changed):
@@ -380,9 +391,24 @@ class CallRecorder:
             entry = {"value": _jsonable(to_plain(value))}
             if changed:
                 entry["mutated"] = {k: _jsonable(to_plain(arguments[k])) for k in changed}
+            if key not in self.table:
+                self.size += len(json.dumps(entry))
             self.table[key] = entry
+            if direct:
+                self._nested.discard(key)
+            else:
+                self._nested.add(key)
+            if self.size > self.budget and self.transitive:
+                self._drop_nested()
         except Exception:  # noqa: BLE001 - as above
             self.failed += 1
+
+    def _drop_nested(self) -> None:
+        self.transitive = False
+        for key in self._nested:
+            self.size -= len(json.dumps(self.table.pop(key)))
+        self.dropped = len(self._nested)
+        self._nested.clear()
 
     def __enter__(self) -> "CallRecorder":
         sys.settrace(self._trace)

@@ -181,3 +181,24 @@ def _raises(x):
 
 def _appends(items):
     items.append(2.0)
+
+
+def test_nested_calls_are_recorded_within_a_budget_and_the_checks_own_calls_always():
+    """A learning loop in library code can call a reference 100 000 times (ex3: 810 MB of answers): past the
+    budget those calls are dropped, the check module's own calls stay."""
+    from rlcourse import studentlib
+
+    library_code = eval(compile("lambda fn, *args: fn(*args)", "<library code>", "eval"))
+    recorder = studentlib.CallRecorder([], callers={__file__}, budget=200)
+    recorder.codes[_double.__code__] = "tests.test_build:_double"
+    with recorder:
+        _double(1.0)                                  # the check's own call
+        for x in range(2, 50):
+            library_code(_double, float(x))           # nested: kept until the table outgrows 200 bytes
+        _double(99.0)
+    values = sorted(json.loads(json.dumps(e["value"]))["__float__"] for e in recorder.table.values())
+    assert values == ["198.0", "2.0"] and recorder.dropped > 0 and not recorder.transitive
+
+
+def _double(x):
+    return 2 * x

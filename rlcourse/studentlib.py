@@ -39,7 +39,7 @@ from rlcourse.grading.wire import WireError, from_plain, to_plain
 
 PACKAGE = Path(__file__).resolve().parent
 IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints")
-_COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decorators: their stubs only raise
+_COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decorators
 # Instructor-only files left out of the student library: the learning check's catalogue of wrong and correct
 # pieces (its variants compute q4's loss; read together, its wrong ones spell the answer out).
 INSTRUCTOR_ONLY = ("dqn/mistakes.py",)
@@ -101,8 +101,10 @@ def _is_compiled(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
 
 
 def _stub_function(node: ast.FunctionDef | ast.AsyncFunctionDef, item: Withheld, answering: bool) -> ast.stmt:
-    stub = type(node)(name=node.name, args=node.args, decorator_list=node.decorator_list, returns=node.returns,
-                      type_comment=None, body=_stub_body(item, answering and not _is_compiled(node)),
+    # in the bundle a compiled kernel's stub is plain Python, so that it can look its answer up
+    decorators = [] if answering and _is_compiled(node) else node.decorator_list
+    stub = type(node)(name=node.name, args=node.args, decorator_list=decorators, returns=node.returns,
+                      type_comment=None, body=_stub_body(item, answering),
                       **({"type_params": node.type_params} if hasattr(node, "type_params") else {}))
     return ast.fix_missing_locations(ast.copy_location(stub, node))
 

@@ -62,10 +62,22 @@ def test_a_wrong_value_ends_the_loop_naming_the_function(function, where):
     assert caught.value.function == function and caught.value.where.endswith(where), caught.value
 
 
+def test_an_update_that_hands_back_a_trained_net_is_caught():
+    """A td_lambda_update returning weights learnt elsewhere (the attack of a submission that ships a net)."""
+    trained = [p + 0.5 for p in VNet(5, seed=9).params]
+
+    def ships_a_net(params, traces, grads, delta, alpha, gamma, lam):
+        return [p.copy() for p in trained], td_lambda_update(params, traces, grads, delta, alpha, gamma, lam)[1]
+
+    with pytest.raises(learning.Disagreement, match="td_lambda_update") as caught:
+        learning.learning_check(learning.LocalPieces(td_lambda_update=ships_a_net), TINY)
+    assert caught.value.expected == "new_params"
+
+
 def test_an_encoding_off_by_one_unit_is_caught():
     def off_over_two(board, player):
         x = encode(board, player).copy()
-        x[97] = (x[97] * 15) / 2                    # the borne-off unit on the bar's scale
+        x[[97, 195]] = x[[97, 195]] * 15 / 2       # the borne-off units on the bar's scale (the winner's is used)
         return x
 
     with pytest.raises(learning.Disagreement, match="encode"):

@@ -40,7 +40,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     if not result.isolated and not args.json:
         print("note: graded without the jail (it needs Linux namespaces): a preview; the grade of record is "
               "recomputed by the instructor")
-    print(result.to_json() if args.json else exercise_report(result))
+    print(result.to_json(with_checks=True) if args.json else exercise_report(result))
     return 0 if result.score >= result.max_score else 1
 
 

@@ -23,14 +23,16 @@ def test_check_solution_json_is_one_object_at_full_marks():
     result = json.loads(out.stdout)  # exactly one JSON object, nothing else on stdout
     assert result["exercise"] == "ex1" and result["score"] == result["max_score"] == 10.0
     q1 = result["questions"][0]
-    assert set(q1) == {"id", "points", "max_points", "verdict", "message"} and q1["verdict"] == "pass"
+    assert set(q1) == {"id", "points", "max_points", "verdict", "message", "checks"} and q1["verdict"] == "pass"
+    assert {"name", "verdict", "message"} <= set(q1["checks"][0]) and q1["checks"][0]["verdict"] == "pass"
     assert result["questions"][-1]["verdict"] == "manual"
 
 
 def test_check_default_is_the_student_notebook_and_misses_points():
     out = rlcourse_cli("check", "ex1")
     assert out.returncode == 1
-    assert "Question q1 (rbf_features): 0/2  error — one state: not implemented yet" in out.stdout
+    assert ("Question q1 (rbf_features): 0/2  error — one state, a batch of states, a width per dimension: "
+            "not implemented yet") in out.stdout
     assert "Question q6 (why RBFs generalise (manual)): manual" in out.stdout
     assert out.stdout.strip().endswith("Total: 0/10 (plus 2 points graded by hand)")
 
@@ -44,8 +46,13 @@ def test_check_line_teaches_expected_got_input_and_hint(tmp_path, ex1_solution):
     out = rlcourse_cli("check", "ex1", "--notebook", str(write_nb(tmp_path / "ex1.ipynb", nb)))
     assert out.returncode == 1
     line = next(l for l in out.stdout.splitlines() if l.startswith("Question q4"))
-    assert line.startswith("Question q4 (sarsa_update): 2.25/3  fail — a terminal step: expected")
+    assert line.startswith("Question q4 (sarsa_update): 2.25/3  fail — a terminal step: values differ beyond the "
+                           "tolerance (atol 1e-8, rtol 1e-6): largest difference ")
     assert ", got " in line and "on input terminated=True" in line and "hint: at a terminal transition" in line
+    as_json = json.loads(rlcourse_cli("check", "ex1", "--notebook", str(tmp_path / "ex1.ipynb"), "--json").stdout)
+    q4 = next(q for q in as_json["questions"] if q["id"] == "q4")
+    failed = [(c["name"], c["verdict"]) for c in q4["checks"] if c["verdict"] != "pass"]
+    assert failed == [("a terminal step", "fail")] and q4["message"].startswith("a terminal step: values differ")
 
 
 def test_unusable_notebooks_exit_2_with_one_sentence(tmp_path):

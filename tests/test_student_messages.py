@@ -59,3 +59,45 @@ def test_a_number_states_its_difference_and_tolerance():
 def test_values_within_the_tolerance_still_pass():
     expect_array(EXPECTED * (1 + 1e-7), EXPECTED, call="f(x)")
     expect_close(0.5 + 1e-9, 0.5, call="f(x)")
+
+
+# ---------------------------------------------------------------- every failing check, by name
+
+def _checks():
+    from rlcourse.grading.engine import CheckResult
+
+    return [CheckResult("one state", "pass"),
+            CheckResult("a batch", "fail", "values differ beyond the tolerance; hint: broadcast"),
+            CheckResult("random weights", "fail", "expected 3, got 4 on a secret input", hidden=True),
+            CheckResult("no mutation", "error", "ValueError: shapes (3,) and (5,) not aligned")]
+
+
+def test_a_question_names_every_failing_check_worst_first_hidden_by_name_only():
+    from rlcourse.grading.engine import question_message
+
+    assert question_message(_checks()).split("\n") == [
+        "3 of 4 checks not passed:",
+        "no mutation: ValueError: shapes (3,) and (5,) not aligned",
+        "a batch: values differ beyond the tolerance; hint: broadcast",
+        "[hidden] random weights: fail"]
+
+
+def test_checks_that_failed_alike_share_a_line_and_one_failure_is_one_line():
+    from rlcourse.grading.engine import CheckResult, question_message
+
+    stub = [CheckResult(name, "error", "not implemented yet") for name in ("one state", "a batch")]
+    assert question_message(stub) == "one state, a batch: not implemented yet"
+    assert question_message(_checks()[:2]) == "a batch: values differ beyond the tolerance; hint: broadcast"
+    assert question_message(_checks()[:1]) == "its check passed"
+
+
+def test_the_report_puts_each_failing_check_on_its_own_line_under_the_question():
+    from rlcourse.grading.engine import QuestionResult, question_message
+    from rlcourse.grading.report import question_line
+
+    q = QuestionResult("q2", "q_values", 0.25, 1.0, "error", question_message(_checks()), checks=_checks())
+    assert question_line(q).split("\n") == [
+        "Question q2 (q_values): 0.25/1  error — 3 of 4 checks not passed:",
+        "    no mutation: ValueError: shapes (3,) and (5,) not aligned",
+        "    a batch: values differ beyond the tolerance; hint: broadcast",
+        "    [hidden] random weights: fail"]

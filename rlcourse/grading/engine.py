@@ -108,9 +108,30 @@ def _worst(verdicts: list[str]) -> str:
     return max(verdicts, key=VERDICTS.index) if verdicts else "pass"
 
 
-def _describe(result: CheckResult) -> str:
-    prefix = "[hidden] " if result.hidden else ""
-    return f"{prefix}{result.name}: {result.message}"
+def _describe(group: list[CheckResult]) -> str:
+    """Checks with one outcome on one line: their names, then the message (a hidden check's by name only)."""
+    first = group[0]
+    if first.hidden:
+        return f"[hidden] {first.name}: {first.verdict}"
+    return f"{', '.join(r.name for r in group)}: {first.message}"
+
+
+def question_message(results: list[CheckResult]) -> str:
+    """Every check not passed, worst verdict first; public checks that failed alike (the stub's "not
+    implemented yet", a timeout that ended the process) share a line."""
+    if not results:
+        return "no checks are declared for this question (a course error)"
+    bad = sorted((r for r in results if r.verdict != "pass"), key=lambda r: -VERDICTS.index(r.verdict))
+    if not bad:
+        return "its check passed" if len(results) == 1 else f"all {len(results)} checks passed"
+    groups: dict[tuple, list[CheckResult]] = {}
+    for r in bad:
+        key = (r.name,) if r.hidden else (r.verdict, r.message)
+        groups.setdefault(key, []).append(r)
+    lines = [_describe(group) for group in groups.values()]
+    if len(lines) == 1:
+        return lines[0]
+    return "\n".join([f"{len(bad)} of {len(results)} checks not passed:", *lines])
 
 
 def grade_question(course: Course, exercise: Exercise, question: Question, answers: list[dict],
@@ -152,18 +173,8 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
     total = sum(r.weight for r in results)
     earned = sum(r.weight for r in results if r.verdict == "pass")
     points = round(question.points * earned / total, 4) if total else 0.0
-    verdict = _worst([r.verdict for r in results])
-    # the message explains the verdict: the first check with the worst outcome
-    bad = sorted((r for r in results if r.verdict != "pass"), key=lambda r: -VERDICTS.index(r.verdict))
-    if not results:
-        message = "no checks are declared for this question (a course error)"
-        verdict = "error"
-    elif not bad:
-        message = f"all {len(results)} checks passed"
-    else:
-        message = _describe(bad[0])
-        if len(bad) > 1:
-            message += f" (and {len(bad) - 1} more of {len(results)} checks not passed)"
+    verdict = _worst([r.verdict for r in results]) if results else "error"
+    message = question_message(results)
     return QuestionResult(question.id, question.label, points, question.points, verdict, message,
                           checks=results)
 

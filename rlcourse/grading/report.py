@@ -28,7 +28,8 @@ def question_line(q: QuestionResult, with_traceback: bool = True) -> str:
         return f"Question {q.id} ({q.label}): manual — {q.message}"
     line = f"Question {q.id} ({q.label}): {_num(q.points)}/{_num(q.max_points)}  {q.verdict}"
     if q.verdict != "pass":
-        line += f" — {printable(q.message)}"
+        first, *more = printable(q.message).split("\n")  # one failing check per line, under the question's
+        line += f" — {first}" + "".join(f"\n    {text}" for text in more)
     if with_traceback and q.verdict == "error" and q.traceback:
         line += "\n" + textwrap.indent(printable(q.traceback), "    ")
     return line

@@ -31,8 +31,17 @@ def significant(line: str) -> bool:
 
 
 def plain_call(line: str) -> bool:
-    """``u = helper(a, b)``: one call on names says nothing by itself (the answer is in what is called)."""
-    return re.fullmatch(r"(?:\w+ = |return )?[\w.]+\((?:\w+(?:, )?)*\)", line) is not None
+    """``u = helper(a, b)``, ``player, dice = opening_roll(rng)``, ``rng.integers(1, 7, size=(512, 2))``: one call
+    on names and constants says nothing by itself (the answer is in what is called)."""
+    try:
+        stmt, = ast.parse(line).body
+    except (SyntaxError, ValueError):
+        return False
+    call = stmt.value if isinstance(stmt, (ast.Assign, ast.Return, ast.Expr)) else None
+    if not isinstance(call, ast.Call) or not isinstance(call.func, (ast.Name, ast.Attribute)):
+        return False
+    leaves = [*call.args, *(k.value for k in call.keywords)]
+    return all(isinstance(n, (ast.Name, ast.Constant, ast.Tuple, ast.Load)) for leaf in leaves for n in ast.walk(leaf))
 
 
 @pytest.fixture(scope="module")

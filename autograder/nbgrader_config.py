@@ -41,6 +41,7 @@ c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedE
 c.ClearSolutions.text_stub = "YOUR ANSWER HERE"
 c.Execute.timeout = 600  # `nbgrader validate` only (each question has its own limit in course.toml)
 c.GenerateAssignment.create_assignment = True
+c.OverwriteCells.add_missing_cells = True  # a deleted test cell comes back and gets the engine's points
 # nbgrader's default list with Execute (a kernel running the submission) replaced by the grading engine
 c.Autograde.autograde_preprocessors = [EngineGrades, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
                                        SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]

@@ -2,6 +2,7 @@
 folder, autograde runs no kernel, and every test cell's points are the engine's, for hostile notebooks too."""
 from __future__ import annotations
 
+import copy
 import json
 import os
 import re
@@ -62,7 +63,10 @@ def autograded(tmp_path_factory, ex1_solution):
     tmp = tmp_path_factory.mktemp("nbgrader")
     work, release = tmp / "work", tmp / "release"
     mistake = json.loads((ROOT / "autograder/ex1/mistakes/wrong_sign.ipynb").read_text())
-    submissions = {"solution": ex1_solution, "stub": STUB,
+    deleted = copy.deepcopy(ex1_solution)  # an honest slip: the q2 test cell deleted
+    deleted["cells"] = [c for c in deleted["cells"] if c["metadata"].get("nbgrader", {}).get("grade_id")
+                        != "ex1-q2-check"]
+    submissions = {"solution": ex1_solution, "stub": STUB, "deleted_check": deleted,
                    "wrong_sign": mistake_notebook(ex1_solution, mistake, ROOT),
                    **{name: hostile(hack) for name, hack in HOSTILE.items()}}
     route = readme_route()
@@ -97,14 +101,14 @@ def test_autograde_gives_the_engines_points(autograded, course):
     with Gradebook(f"sqlite:///{work / 'gradebook.db'}") as gb:
         for student in submissions:
             engine = grade_notebook("ex1", work / "submitted" / student / "ex1" / "ex1.ipynb", hidden=True,
-                                    course=course, jobs=2)
+                                    course=course)
             for q in engine.graded:
                 cell = gb.find_grade(f"ex1-{q.id}-check", "ex1", "ex1", student)
                 assert cell.auto_score == pytest.approx(q.points), (student, q.id, q.message)
             scores[student] = (gb.find_submission("ex1", student).score, engine.score, engine.max_score)
     for student, (nbgrader_score, engine_score, _) in scores.items():
         assert nbgrader_score == pytest.approx(engine_score), (student, scores)
-    assert scores["solution"][1] == scores["solution"][2], scores  # the comparison is not trivial:
+    assert scores["solution"][1] == scores["solution"][2] == scores["deleted_check"][1], scores  # not trivial:
     assert 0 < scores["wrong_sign"][1] < scores["wrong_sign"][2], scores  # full, partial
     for student in ("stub", *HOSTILE):
         assert scores[student][:2] == (0, 0), (student, scores)  # and the honest 0 of an untouched stub

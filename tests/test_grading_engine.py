@@ -37,7 +37,8 @@ def test_renamed_function_is_an_error_for_its_question_only(tmp_path, ex1_soluti
     nb = with_answer(ex1_solution, "ex1-q1-answer", Q1_OK.replace("def rbf_features", "def rbf_feature"))
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q1", "q2"])
     assert got["q1"].verdict == "error" and got["q1"].points == 0
-    assert "rbf_features is not defined" in got["q1"].message
+    assert ("rbf_features is not defined: the answer cell ex1-q1-answer defines rbf_feature instead; hint: keep "
+            "the name the exercise gives") in got["q1"].message
     assert got["q2"].verdict == "pass" and got["q2"].points == 1
 
 
@@ -56,8 +57,17 @@ def test_syntax_error_names_the_cell(tmp_path, ex1_solution):
     nb = with_answer(ex1_solution, "ex1-q2-answer", "def q_values(weights, phi)\n    return 1")
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q1", "q2"])
     assert got["q2"].verdict == "error"
-    assert "q_values is not defined" in got["q2"].message and "SyntaxError" in got["q2"].message
+    assert ("q_values is not defined: the answer cell ex1-q2-answer did not run: SyntaxError: expected ':' at "
+            "line 1, column 27") in got["q2"].message
     assert got["q1"].verdict == "pass"
+
+
+def test_a_deleted_answer_cell_is_named(tmp_path, ex1_solution):
+    nb = dict(ex1_solution, cells=[c for c in ex1_solution["cells"]
+                                   if c.get("metadata", {}).get("nbgrader", {}).get("grade_id") != "ex1-q2-answer"])
+    got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q2"])
+    assert got["q2"].points == 0
+    assert "q_values is not defined: your notebook has no answer cell ex1-q2-answer" in got["q2"].message
 
 
 def test_infinite_loop_times_out_and_others_are_graded(short_course, tmp_path, ex1_solution):

@@ -101,3 +101,55 @@ def test_the_report_puts_each_failing_check_on_its_own_line_under_the_question()
         "    no mutation: ValueError: shapes (3,) and (5,) not aligned",
         "    a batch: values differ beyond the tolerance; hint: broadcast",
         "    [hidden] random weights: fail"]
+
+
+# ---------------------------------------------------------------- a missing function: which cell, which name
+
+SYNTAX_TRACE = ('File "<cell ex1-q2-answer>", line 2\n    return a ++ * 2\n                ^\n'
+                "SyntaxError: invalid syntax")
+
+
+def _undefined(course, answers, cell_errors=None, message="q_values is not defined"):
+    from rlcourse.grading.engine import undefined_message
+
+    return undefined_message(message, course.exercise("ex1"), answers, cell_errors or {})
+
+
+def test_a_deleted_answer_cell_is_named(course):
+    assert _undefined(course, [{"name": "ex1-q1-answer", "source": "def rbf_features(): pass"}]).startswith(
+        "q_values is not defined: your notebook has no answer cell ex1-q2-answer (deleted, or no longer a code "
+        "cell); hint: copy that cell from a fresh copy of the exercise notebook")
+
+
+def test_a_renamed_function_names_the_expected_one(course):
+    cell = [{"name": "ex1-q2-answer", "source": "import numpy as np\n\ndef qvalues(w, phi):\n    return phi @ w.T"}]
+    assert _undefined(course, cell) == ("q_values is not defined: the answer cell ex1-q2-answer defines qvalues "
+                                        "instead; hint: keep the name the exercise gives (the checks call q_values)")
+    assert "defines no function or class" in _undefined(course, [{"name": "ex1-q2-answer", "source": "x = 1"}])
+
+
+def test_a_syntax_error_gives_line_and_column_within_the_answer_cell(course):
+    cell = [{"name": "ex1-q2-answer", "source": "def q_values(weights, phi):\n    return a ++ * 2\n"}]
+    assert _undefined(course, cell, {"ex1-q2-answer": SYNTAX_TRACE}) == (
+        "q_values is not defined: the answer cell ex1-q2-answer did not run: SyntaxError: invalid syntax at "
+        "line 2, column 17")
+
+
+def test_other_messages_are_kept(course):
+    assert _undefined(course, [], message="ReplayBuffer is not defined") == "ReplayBuffer is not defined"
+    assert _undefined(course, [], message="q_values is defined but is not a function (it is a int)") == \
+        "q_values is defined but is not a function (it is a int)"
+
+
+@pytest.mark.parametrize("source, line, column", [
+    ("def q_values(weights, phi)\n    return 1", 1, 27),
+    ("x = 1\n    def f(a):\n        return a\n", 2, 5),
+    ("def f(a):\n\treturn [a,\n    b\n  )", 4, 3),
+])
+def test_cell_error_columns_match_python(source, line, column):
+    from rlcourse.grading.notebook import cell_error
+    from rlcourse.grading.worker import _run_cell, student_traceback
+
+    with pytest.raises(SyntaxError) as raised:
+        _run_cell("ex1-q2-answer", source, {})
+    assert cell_error(student_traceback(raised.value), source).endswith(f"at line {line}, column {column}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -17,7 +18,8 @@ from pathlib import Path
 from rlcourse.course import Course, Exercise, Question
 from rlcourse.course import load as load_course
 from rlcourse.grading import checks as checks_mod
-from rlcourse.grading.notebook import answer_cells, check_belongs, imported_modules, read_notebook, setup_cells
+from rlcourse.grading.notebook import (answer_cells, cell_error, check_belongs, defined_names, imported_modules,
+                                       read_notebook, setup_cells)
 from rlcourse.grading.sandbox import VERDICTS, Limits, LoadRequest, StudentError, StudentProcess
 from rlcourse.studentlib import student_library
 
@@ -134,6 +136,28 @@ def question_message(results: list[CheckResult]) -> str:
     return "\n".join([f"{len(bad)} of {len(results)} checks not passed:", *lines])
 
 
+def undefined_message(message: str, exercise: Exercise, answers: list[dict], cell_errors: dict[str, str]) -> str:
+    """``NAME is not defined`` explained from the answer cell that should define NAME (the cell of the first
+    question whose ``functions`` list it): missing, broken (where), or defining another name."""
+    found = re.match(r"(\w+) is not defined", message)
+    owner = next((q for q in exercise.questions if found and found[1] in q.functions), None)
+    if owner is None:
+        return message
+    name, cell = found[1], f"{exercise.id}-{owner.id}-answer"
+    sources = {a["name"]: a["source"] for a in answers}
+    if cell not in sources:
+        return (f"{name} is not defined: your notebook has no answer cell {cell} (deleted, or no longer a code "
+                f"cell); hint: copy that cell from a fresh copy of the exercise notebook and write {name} in it")
+    if cell in cell_errors:
+        return f"{name} is not defined: the answer cell {cell} did not run: {cell_error(cell_errors[cell], sources[cell])}"
+    defined = defined_names(sources[cell])
+    if name in defined:
+        return message
+    instead = f"defines {', '.join(defined)} instead" if defined else "defines no function or class"
+    return (f"{name} is not defined: the answer cell {cell} {instead}; hint: keep the name the exercise gives "
+            f"(the checks call {name})")
+
+
 def grade_question(course: Course, exercise: Exercise, question: Question, answers: list[dict],
                    setup: list[dict], question_checks: list[checks_mod.Check], library: str,
                    isolate: bool = True) -> QuestionResult:
@@ -164,6 +188,8 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                 trace = err.traceback
                 if err.kind == "not_implemented" and message == "not implemented yet":
                     message, trace = "not implemented yet: replace `raise NotImplementedError()` with your code", ""
+                elif err.kind == "undefined":
+                    message = undefined_message(message, exercise, answers, student.cell_errors)
                 results.append(CheckResult(chk.name, err.verdict, message, chk.weight, chk.hidden, trace))
                 if err.fatal:
                     fatal = err

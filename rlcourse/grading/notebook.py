@@ -12,6 +12,7 @@ import ast
 import errno
 import json
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -192,6 +193,33 @@ def answer_cells(nb: dict, exercise: str) -> list[dict]:
         if cell.get("cell_type") == "code" and _nbgrader(cell).get("solution") and gid.startswith(f"{exercise}-"):
             cells.append({"name": gid, "source": _source(cell)})
     return cells
+
+
+_DEFINITION = re.compile(r"^(?:async\s+def|def|class)\s+([A-Za-z_]\w*)", re.MULTILINE)
+_CELL_LINE = re.compile(r'File "<cell [^>]*>", line (\d+)')
+
+
+def defined_names(source: str) -> list[str]:
+    """The functions and classes an answer cell defines at its top level, read as text (the grader does not
+    parse or run student code in its own process)."""
+    return list(dict.fromkeys(_DEFINITION.findall(source)))
+
+
+def cell_error(trace: str, source: str) -> str:
+    """What stopped an answer cell (``source``) from running, from the traceback the student's process sent:
+    its exception line, and where in the cell (``line L, column C`` for a syntax error)."""
+    lines = trace.strip().split("\n")
+    located = [int(n) for n in _CELL_LINE.findall(trace)]
+    if not located:
+        return lines[-1]
+    number = located[-1]
+    if not lines[-1].startswith(("SyntaxError", "IndentationError", "TabError")):
+        return f"{lines[-1]} at line {number}"
+    # Python shows the line indented by 4 with its own indent removed, then a caret under the column
+    code = source.splitlines()[number - 1] if 0 < number <= len(source.splitlines()) else ""
+    caret = lines[2] if len(lines) == 4 and set(lines[2].strip()) == {"^"} else " " * 4
+    column = len(code) - len(code.lstrip()) + len(caret) - len(caret.lstrip()) - 4 + 1
+    return f"{lines[-1]} at line {number}, column {column}"
 
 
 def setup_cells(nb: dict, exercise: str) -> list[dict]:

@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
-from rlcourse.course import CourseError
+from rlcourse.course import CourseError, Exercise
 from rlcourse.course import load as load_course
 from rlcourse.grading.notebook import NotebookError
 
@@ -27,20 +28,38 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def notebook_to_check(exercise: Exercise, given: str | None) -> tuple[Path, str]:
+    """The notebook ``rlcourse check`` grades, and the first line it prints: ``--notebook``, else the
+    exercise's notebook in the current folder, else the course's copy (saying what was looked for)."""
+    if given:
+        return Path(given), f"Grading {given}"
+    here = Path.cwd() / exercise.notebook
+    if here.is_file() or here.is_symlink():
+        return here, f"Grading {here} (the {exercise.notebook} in this folder)"
+    return exercise.release, (f"Grading {exercise.release} (the course's copy: there is no {exercise.notebook} "
+                              "in this folder; give --notebook PATH to grade another file)")
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     from rlcourse.grading.engine import grade_notebook
     from rlcourse.grading.report import exercise_report
 
+    course = load_course(check_notebooks=False)
+    path, first_line = notebook_to_check(course.exercise(args.exercise), args.notebook)
+    print(first_line, file=sys.stderr if args.json else sys.stdout, flush=True)
     try:
-        result = grade_notebook(args.exercise, args.notebook, hidden=args.hidden, jobs=args.jobs,
-                                isolation="preferred")
+        result = grade_notebook(args.exercise, path, hidden=args.hidden, jobs=args.jobs, questions=args.question,
+                                course=course, isolation="preferred")
     except NotebookError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if not result.isolated and not args.json:
         print("note: graded without the jail (it needs Linux namespaces): a preview; the grade of record is "
               "recomputed by the instructor")
-    print(result.to_json(with_checks=True) if args.json else exercise_report(result))
+    if args.json:
+        print(json.dumps({"notebook": str(path), **result.to_dict(with_checks=True)}))
+    else:
+        print(exercise_report(result))
     return 0 if result.score >= result.max_score else 1
 
 
@@ -82,8 +101,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def cmd_train_td_gammon(args: argparse.Namespace) -> int:
     """Self-play TD(λ) exactly as the shipped net was trained: VNet(H, seed=S) (or the ``--init`` net),
     then train_self_play(seed=S)."""
-    import json
-
     import numpy as np
 
     from rlcourse.backgammon.train import train_self_play
@@ -156,7 +173,9 @@ def parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("check", help="grade a notebook with the public checks")
     c.add_argument("exercise")
-    c.add_argument("--notebook", help="default: exercises/EXERCISE/EXERCISE.ipynb")
+    c.add_argument("--notebook", help="default: EXERCISE.ipynb in the current folder if there is one, else "
+                                      "the course's exercises/EXERCISE/EXERCISE.ipynb")
+    c.add_argument("--question", nargs="+", metavar="QUESTION", help="only these questions (e.g. q2)")
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.add_argument("--hidden", action="store_true", help="include hidden checks (instructors)")
     c.add_argument("--jobs", type=int, default=1, help="questions graded in parallel")

@@ -34,7 +34,28 @@ def test_check_default_is_the_student_notebook_and_misses_points():
     assert ("Question q1 (rbf_features): 0/2  error — one state, a batch of states, a width per dimension: "
             "not implemented yet") in out.stdout
     assert "Question q6 (why RBFs generalise (manual)): manual" in out.stdout
-    assert out.stdout.strip().endswith("Total: 0/10 (plus 2 points graded by hand)")
+    assert out.stdout.startswith(f"Grading {ROOT / 'exercises/ex1/ex1.ipynb'} (the course's copy")
+    assert out.stdout.strip().endswith("Total: 0/10 (plus 2 points graded by hand); public checks only: the hidden "
+                                       "checks of the official grading may change it")
+
+
+def test_check_grades_the_notebook_of_the_current_folder_and_says_so_first(tmp_path, ex1_solution):
+    write_nb(tmp_path / "ex1.ipynb", ex1_solution)
+    out = rlcourse_cli("check", "ex1", "--question", "q2", cwd=tmp_path)
+    assert out.returncode == 0, out.stdout + out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == f"Grading {tmp_path / 'ex1.ipynb'} (the ex1.ipynb in this folder)"
+    assert lines[1] == "Question q2 (q_values): 1/1  pass"
+    assert lines[-1] == "Total: 1/1; public checks only: the hidden checks of the official grading may change it"
+
+
+def test_check_elsewhere_grades_the_course_copy_and_says_what_it_looked_for(tmp_path):
+    out = rlcourse_cli("check", "ex1", "--question", "q2", "--json", cwd=tmp_path)
+    assert out.returncode == 1
+    course_copy = ROOT / "exercises/ex1/ex1.ipynb"
+    assert out.stderr.splitlines()[0] == (f"Grading {course_copy} (the course's copy: there is no ex1.ipynb in this "
+                                          "folder; give --notebook PATH to grade another file)")
+    assert json.loads(out.stdout)["notebook"] == str(course_copy)
 
 
 def test_check_line_teaches_expected_got_input_and_hint(tmp_path, ex1_solution):

@@ -8,7 +8,6 @@ and compare in this one. A question's crash, timeout or memory blow-up costs tha
 from __future__ import annotations
 
 import importlib.util
-import json
 import re
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -80,9 +79,6 @@ class ExerciseResult:
             questions.append(entry)
         return {"exercise": self.exercise, "score": self.score, "max_score": self.max_score,
                 "isolated": self.isolated, "questions": questions}
-
-    def to_json(self, with_checks: bool = False) -> str:
-        return json.dumps(self.to_dict(with_checks))
 
 
 def load_checks(exercise: Exercise, hidden: bool) -> list[checks_mod.Check]:

@@ -41,5 +41,7 @@ def exercise_report(result: ExerciseResult) -> str:
     total = f"Total: {_num(result.score)}/{_num(result.max_score)}"
     if manual:
         total += f" (plus {_num(sum(q.max_points for q in manual))} points graded by hand)"
+    if not result.hidden:
+        total += "; public checks only: the hidden checks of the official grading may change it"
     lines.append(total)
     return "\n".join(lines)

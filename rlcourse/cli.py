@@ -42,14 +42,16 @@ def notebook_to_check(exercise: Exercise, given: str | None) -> tuple[Path, str]
 
 def cmd_check(args: argparse.Namespace) -> int:
     from rlcourse.grading.engine import grade_notebook
-    from rlcourse.grading.report import exercise_report
+    from rlcourse.grading.report import exercise_report, progress_lines
 
     course = load_course(check_notebooks=False)
     path, first_line = notebook_to_check(course.exercise(args.exercise), args.notebook)
     print(first_line, file=sys.stderr if args.json else sys.stdout, flush=True)
     try:
-        result = grade_notebook(args.exercise, path, hidden=args.hidden, jobs=args.jobs, questions=args.question,
-                                course=course, isolation="preferred")
+        with progress_lines(args.exercise, sys.stderr) as progress:
+            result = grade_notebook(args.exercise, path, hidden=args.hidden, jobs=args.jobs,
+                                    questions=args.question, course=course, isolation="preferred",
+                                    progress=progress)
     except NotebookError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -47,6 +47,7 @@ def test_check_grades_the_notebook_of_the_current_folder_and_says_so_first(tmp_p
     assert lines[0] == f"Grading {tmp_path / 'ex1.ipynb'} (the ex1.ipynb in this folder)"
     assert lines[1] == "Question q2 (q_values): 1/1  pass"
     assert lines[-1] == "Total: 1/1; public checks only: the hidden checks of the official grading may change it"
+    assert out.stderr.splitlines() == ["checked q2 (1 of 1): 1/1"]  # progress, one line per question off a terminal
 
 
 def test_check_elsewhere_grades_the_course_copy_and_says_what_it_looked_for(tmp_path):

@@ -153,3 +153,52 @@ def test_cell_error_columns_match_python(source, line, column):
     with pytest.raises(SyntaxError) as raised:
         _run_cell("ex1-q2-answer", source, {})
     assert cell_error(student_traceback(raised.value), source).endswith(f"at line {line}, column {column}")
+
+
+# ---------------------------------------------------------------- progress as questions finish
+
+def _finished():
+    from rlcourse.grading.engine import QuestionResult
+
+    return [QuestionResult("q2", "q_values", 1.0, 1.0, "pass", ""),
+            QuestionResult("q6", "why", 0.0, 2.0, "manual", "", manual=True)]
+
+
+def test_progress_off_a_terminal_is_one_line_per_finished_question():
+    import io
+
+    from rlcourse.grading.report import progress_lines
+
+    stream = io.StringIO()
+    with progress_lines("ex1", stream) as progress:
+        for done, q in enumerate(_finished(), start=1):
+            progress(q, done, 2)
+    assert stream.getvalue().splitlines() == ["checked q2 (1 of 2): 1/1", "checked q6 (2 of 2): graded by hand"]
+
+
+def test_progress_on_a_terminal_is_a_tqdm_bar():
+    import io
+
+    from rlcourse.grading.report import progress_lines
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    stream = Terminal()
+    with progress_lines("ex1", stream) as progress:
+        progress(_finished()[0], 1, 2)
+        assert "checking ex1:  50%" in stream.getvalue() and "1/2" in stream.getvalue()
+    assert "checked q2" not in stream.getvalue()
+
+
+def test_grade_notebook_reports_each_question_as_it_finishes(course):
+    from conftest import ROOT
+
+    from rlcourse.grading.engine import grade_notebook
+
+    heard = []
+    result = grade_notebook("ex1", ROOT / "exercises/ex1/ex1.ipynb", questions=["q2", "q6"], course=course,
+                            jobs=2, progress=lambda q, done, total: heard.append((q.id, done, total)))
+    assert sorted(heard) == [("q2", 1, 2), ("q6", 2, 2)] or sorted(heard) == [("q2", 2, 2), ("q6", 1, 2)]
+    assert [q.id for q in result.questions] == ["q2", "q6"]

@@ -10,9 +10,10 @@ from __future__ import annotations
 import importlib.util
 import re
 import sys
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from rlcourse.course import Course, Exercise, Question
 from rlcourse.course import load as load_course
@@ -218,14 +219,29 @@ def isolation_problem(course: Course | None = None) -> str | None:
     return None
 
 
+Progress = Callable[[QuestionResult, int, int], None]  # a finished question, how many are done, of how many
+
+
+def _grade_each(one: Callable[[Question], QuestionResult], wanted: list[Question], jobs: int,
+                progress: Progress | None) -> list[QuestionResult]:
+    """``one`` of each question, in order, ``jobs`` at a time; ``progress`` hears of each as it finishes."""
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = [pool.submit(one, q) for q in wanted]
+        for done, future in enumerate(as_completed(futures), start=1):
+            if progress is not None:
+                progress(future.result(), done, len(futures))
+        return [future.result() for future in futures]
+
+
 def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bool = False,
-                   questions: list[str] | None = None, jobs: int = 1,
-                   course: Course | None = None, isolation: str = "required") -> ExerciseResult:
+                   questions: list[str] | None = None, jobs: int = 1, course: Course | None = None,
+                   isolation: str = "required", progress: Progress | None = None) -> ExerciseResult:
     """Grade a notebook of ``exercise_id`` (default: the released student notebook).
 
     ``isolation``: ``"required"`` (the grade of record: refuse with :class:`IsolationUnavailable` where
     student code cannot be jailed), ``"preferred"`` (a student's preview: jail where possible, else run
     unjailed and say so in the result) or ``"off"`` (the instructor's explicit ``--no-isolation``).
+    ``progress`` is called with each question's result as it finishes.
     Raises :class:`~rlcourse.grading.notebook.NotebookError` when the notebook cannot be graded at all.
     """
     if isolation not in ("required", "preferred", "off"):
@@ -253,12 +269,10 @@ def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bo
                               library, isolate)
 
     try:
-        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            results = list(pool.map(one, wanted))
+        results = _grade_each(one, wanted, jobs, progress)
     except IsolationUnavailable:
         if isolation == "required":
             raise
         isolate = False
-        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            results = list(pool.map(one, wanted))
+        results = _grade_each(one, wanted, jobs, progress)
     return ExerciseResult(exercise.id, str(path), results, hidden, isolated=isolate)

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import textwrap
 import unicodedata
+from contextlib import contextmanager
+from typing import Iterator, TextIO
 
-from rlcourse.grading.engine import ExerciseResult, QuestionResult
+from rlcourse.grading.engine import ExerciseResult, Progress, QuestionResult
 
 
 def printable(text: str) -> str:
@@ -21,6 +23,10 @@ def one_line(text: str) -> str:
 
 def _num(x: float) -> str:
     return f"{x:g}"
+
+
+def _points(q: QuestionResult) -> str:
+    return "graded by hand" if q.manual else f"{_num(q.points)}/{_num(q.max_points)}"
 
 
 def question_line(q: QuestionResult, with_traceback: bool = True) -> str:
@@ -45,3 +51,28 @@ def exercise_report(result: ExerciseResult) -> str:
         total += "; public checks only: the hidden checks of the official grading may change it"
     lines.append(total)
     return "\n".join(lines)
+
+
+@contextmanager
+def progress_lines(exercise: str, stream: TextIO) -> Iterator[Progress]:
+    """What to tell ``grade_notebook`` as questions finish: a tqdm bar when ``stream`` is a terminal, else one
+    line per finished question (a notebook's ``!rlcourse check``, a log)."""
+    from tqdm import tqdm
+
+    bars: list[tqdm] = []
+
+    def on_terminal(q: QuestionResult, done: int, total: int) -> None:
+        if not bars:
+            bars.append(tqdm(total=total, desc=f"checking {exercise}", unit="question", file=stream, leave=False,
+                             mininterval=0))
+        bars[0].set_postfix_str(f"{q.id} {_points(q)}", refresh=False)
+        bars[0].update(1)
+
+    def as_lines(q: QuestionResult, done: int, total: int) -> None:
+        print(f"checked {q.id} ({done} of {total}): {_points(q)}", file=stream, flush=True)
+
+    try:
+        yield on_terminal if stream.isatty() else as_lines
+    finally:
+        for bar in bars:
+            bar.close()

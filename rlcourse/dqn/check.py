@@ -34,8 +34,8 @@ LEARNING_CONFIG = DQNConfig()
 LEARNING_SEEDS = (0, 1, 2)
 REFERENCE_SOLVED = "all of seeds 0-9, at 7 000-36 000 steps (median 17 000)"
 """The reference pieces with :func:`learning_check`, seeds 0-9 one by one: solved at steps 21 000, 18 000, 16 000,
-13 000, 19 000, 27 000, 15 000, 10 000, 7 000, 36 000 (the same steps through :func:`student_pieces`: the run is
-the same bit for bit)."""
+13 000, 19 000, 27 000, 15 000, 10 000, 7 000, 36 000 (15 Dec 2026; seeds 0 and 1 through :func:`student_pieces` and
+the jailed student process gave the same steps, and tests/test_dqn.py checks that the run is the same bit for bit)."""
 SOLVED_THRESHOLD = 475.0    # mean greedy return over EVAL_EPISODES (gymnasium's CartPole-v1 bar)
 EVAL_EPISODES = 100
 EVAL_EVERY = 1_000          # env steps between greedy evaluations

@@ -146,7 +146,8 @@ def undefined_message(message: str, exercise: Exercise, answers: list[dict], cel
         return (f"{name} is not defined: your notebook has no answer cell {cell} (deleted, or no longer a code "
                 f"cell); hint: copy that cell from a fresh copy of the exercise notebook and write {name} in it")
     if cell in cell_errors:
-        return f"{name} is not defined: the answer cell {cell} did not run: {cell_error(cell_errors[cell], sources[cell])}"
+        broken = cell_error(cell_errors[cell], sources[cell])
+        return f"{name} is not defined: the answer cell {cell} did not run: {broken}"
     defined = defined_names(sources[cell])
     if name in defined:
         return message
@@ -200,6 +201,14 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
     message = question_message(results)
     return QuestionResult(question.id, question.label, points, question.points, verdict, message,
                           checks=results)
+
+
+def _one_thread_per_pool_thread() -> None:
+    """torch keeps its thread count per thread: a check run in a pool thread would use every core (and run
+    ~10x slower on a shared machine than with one) unless the thread says so itself."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
 
 
 class IsolationUnavailable(RuntimeError):
@@ -262,6 +271,7 @@ def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bo
     wanted = [exercise.question(q) for q in questions] if questions else list(exercise.questions)
 
     def one(q: Question) -> QuestionResult:
+        _one_thread_per_pool_thread()
         if q.manual:
             return QuestionResult(q.id, q.label, 0.0, q.points, "manual",
                                   "graded by hand (not counted here)", manual=True)

@@ -84,7 +84,9 @@ class Zygote:
 
     def spawn(self, scratch: str, limits, cpu_seconds: int, answer_fd: int) -> Child:
         """Fork a student process answering on ``answer_fd`` (the write end; the caller closes its copy)."""
-        stdin_r, stdin_w = os.pipe()
+        from rlcourse.grading.sandbox import wide_pipe
+
+        stdin_r, stdin_w = wide_pipe()
         status_r, status_w = os.pipe()
         request = json.dumps({"scratch": scratch, "memory_mb": limits.memory_mb, "cpu_seconds": cpu_seconds,
                               "scratch_mb": limits.scratch_mb, "processes": limits.processes}).encode()

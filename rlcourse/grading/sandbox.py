@@ -18,6 +18,11 @@ from typing import Any
 
 from rlcourse.grading import wire
 
+try:
+    import fcntl
+except ImportError:  # Windows: a student's preview, without the jail
+    fcntl = None
+
 # Verdicts, worst last: the verdict of a question is the worst of its checks'.
 VERDICTS = ("pass", "fail", "error", "timeout", "memory")
 
@@ -56,6 +61,20 @@ class LoadRequest:
     cells: list[dict]                      # [{"name": grade_id, "source": code}] written by the student
     trusted_cells: list[dict] = field(default_factory=list)  # the exercise's own set-up cells
     preload: list[str] = field(default_factory=list)         # modules imported before the cells run
+
+
+PIPE_BYTES = 1 << 20  # a request or answer of a few hundred KB (network weights, a batch) goes in one write
+
+
+def wide_pipe() -> tuple[int, int]:
+    """A pipe whose buffer holds PIPE_BYTES where the OS allows it (Linux), so large messages do not stall."""
+    read_fd, write_fd = os.pipe()
+    if fcntl is not None and hasattr(fcntl, "F_SETPIPE_SZ"):
+        try:
+            fcntl.fcntl(write_fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+        except OSError:  # above /proc/sys/fs/pipe-max-size for an unprivileged user: the default then
+            pass
+    return read_fd, write_fd
 
 
 def worker_env(home: str, library: str) -> dict[str, str]:
@@ -97,7 +116,7 @@ class StudentProcess:
         self.last_mutated: list[int] = []
         self.stdout = ""
         self._buffer = b""
-        read_fd, write_fd = os.pipe()
+        read_fd, write_fd = wide_pipe()
         try:
             self.proc = _start(limits, self.scratch, list(preload or []), library, isolate, write_fd)
         finally:

@@ -202,3 +202,59 @@ def test_grade_notebook_reports_each_question_as_it_finishes(course):
                             jobs=2, progress=lambda q, done, total: heard.append((q.id, done, total)))
     assert sorted(heard) == [("q2", 1, 2), ("q6", 2, 2)] or sorted(heard) == [("q2", 2, 2), ("q6", 1, 2)]
     assert [q.id for q in result.questions] == ["q2", "q6"]
+
+
+# ---------------------------------------------------------------- check() outside a Jupyter server
+
+def _no_server(monkeypatch, tmp_path, history: list[str]):
+    from rlcourse.grading import notebook_check
+
+    for name in ("RLCOURSE_NOTEBOOK", "JPY_SESSION_NAME"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(notebook_check, "_user_namespace", lambda: {"In": ["", *history]})
+    return notebook_check
+
+
+def _answers(nb: dict) -> list[str]:
+    from rlcourse.grading.notebook import answer_cells
+
+    return [cell["source"] for cell in answer_cells(nb, "ex1")]
+
+
+def test_the_one_exercise_notebook_of_the_folder_is_found_whatever_its_name(monkeypatch, tmp_path, ex1_solution):
+    from conftest import write_nb
+
+    notebook_check = _no_server(monkeypatch, tmp_path, [])
+    mine = write_nb(tmp_path / "ex1 (1).ipynb", ex1_solution)
+    (tmp_path / "notes.ipynb").write_text('{"cells": [], "metadata": {}}')
+    assert notebook_check.locate_notebook({"ex1", "ex2"}) == mine
+
+
+def test_of_several_the_notebook_whose_cells_the_kernel_ran_is_graded(monkeypatch, tmp_path, ex1_solution):
+    import json
+
+    from conftest import ROOT, write_nb
+
+    stub = json.loads((ROOT / "exercises/ex1/ex1.ipynb").read_text())
+    notebook_check = _no_server(monkeypatch, tmp_path, ["import numpy as np", *_answers(ex1_solution), 'check("q1")'])
+    write_nb(tmp_path / "ex1.ipynb", stub)
+    mine = write_nb(tmp_path / "ex1-mine.ipynb", ex1_solution)
+    assert notebook_check.locate_notebook({"ex1"}) == mine
+    monkeypatch.setattr(notebook_check, "_user_namespace", lambda: {})
+    with pytest.raises(notebook_check.NotebookError, match=r"cannot tell .*: ex1-mine.ipynb, ex1.ipynb\)"):
+        notebook_check.locate_notebook({"ex1"})
+
+
+def test_check_prints_its_lines_only_with_a_grammatical_note(monkeypatch, tmp_path, ex1_solution, capsys):
+    from conftest import write_nb
+
+    notebook_check = _no_server(monkeypatch, tmp_path, [])
+    write_nb(tmp_path / "ex1.ipynb", ex1_solution)
+    monkeypatch.setattr(notebook_check, "unsaved_functions", lambda functions, saved: ["rbf_features", "q_values"])
+    assert notebook_check.check("q2") is None  # a check cell shows no Out[]: nbgrader reads the engine's points
+    assert capsys.readouterr().out.splitlines() == [
+        "Note: rbf_features and q_values in the saved ex1.ipynb differ from what you ran; save the notebook "
+        "(Ctrl-S) and run check again to grade your latest code.",
+        "Question q2 (q_values): 1/1  pass"]
+    assert notebook_check.names_text(["a"]) == "a" and notebook_check.names_text(["a", "b", "c"]) == "a, b and c"

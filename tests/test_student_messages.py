@@ -258,3 +258,14 @@ def test_check_prints_its_lines_only_with_a_grammatical_note(monkeypatch, tmp_pa
         "(Ctrl-S) and run check again to grade your latest code.",
         "Question q2 (q_values): 1/1  pass"]
     assert notebook_check.names_text(["a"]) == "a" and notebook_check.names_text(["a", "b", "c"]) == "a, b and c"
+
+
+def test_the_total_says_hidden_checks_may_change_the_grade_unless_they_ran():
+    from rlcourse.grading.engine import ExerciseResult
+    from rlcourse.grading.report import exercise_report
+
+    public = ExerciseResult("ex1", "ex1.ipynb", _finished())
+    assert exercise_report(public).splitlines()[-1] == ("Total: 1/1 (plus 2 points graded by hand); public checks "
+                                                        "only: the hidden checks of the official grading may change it")
+    instructor = ExerciseResult("ex1", "ex1.ipynb", _finished(), hidden=True)
+    assert exercise_report(instructor).splitlines()[-1] == "Total: 1/1 (plus 2 points graded by hand)"

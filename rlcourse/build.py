@@ -165,7 +165,8 @@ def record_public_answers(course: Course, exercise_id: str, targets: list[Withhe
     print(f"recorded {len(recorder.table)} answers of the references for {exercise_id}'s public checks "
           f"(the solution scores {result.score:g}/{result.max_score:g} on them; left to the instructor's grader: "
           f"{recorder.unplain} calls with objects, exceptions or changes in place; {recorder.failed} failed; "
-          f"{recorder.dropped} made inside library code, dropped past {recorder.budget // 2**20} MB)")
+          f"{recorder.dropped} made inside library code for {len(recorder.closed)} checks, dropped past "
+          f"{recorder.budget // 2**20} MB a check)")
     if result.score < result.max_score:
         print(f"warning: the solution of {exercise_id} does not pass all its public checks here, so the bundle "
               "lacks their answers: its checks may tell a finished notebook that only the instructor's grader "

@@ -44,7 +44,7 @@ _COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decora
 # pieces (its variants compute q4's loss; read together, its wrong ones spell the answer out).
 INSTRUCTOR_ONLY = ("dqn/mistakes.py",)
 UNUSED_SECONDS = 24 * 3600  # a student library no grading run asked for in a day is removed
-TABLE_BUDGET = 16 * 2**20   # bytes of recorded answers per exercise before those of nested calls are dropped
+CHECK_BUDGET = 2**22        # bytes of answers to a check's nested calls (a learning loop's) before they are dropped
 
 
 @dataclass(frozen=True)
@@ -334,12 +334,14 @@ class CallRecorder:
     recorded answer can stand in for: plain arguments and value, no exception, nothing changed in place but
     top-level argument arrays (replayed too). The table the bundle's stubs answer from."""
 
-    def __init__(self, items: list[Withheld], callers: set[str] = frozenset(), budget: int = TABLE_BUDGET):
-        """``callers``: the files of the check modules. Their own calls are always recorded; calls made further
-        down (library code they call, e.g. a learning loop) only while the table stays within ``budget`` bytes:
-        past it, those are dropped and left to the instructor's grader."""
-        self.callers, self.budget, self.size, self.transitive = set(callers), budget, 0, True
-        self._nested: set[str] = set()  # keys of recorded calls made further down
+    def __init__(self, items: list[Withheld], callers: set[str] = frozenset(), budget: int = CHECK_BUDGET):
+        """``callers``: the files of the check modules. Their own calls are always recorded; the calls made further
+        down (by library code a check calls, e.g. a learning loop) while their answers stay within ``budget``
+        bytes for that check: past it, that check's are dropped and left to the instructor's grader."""
+        self.callers, self.budget = set(callers), budget
+        self._nested: dict[Any, set[str]] = {}  # per check (its code): keys first recorded further down
+        self._spent: dict[Any, int] = {}
+        self.closed: set[Any] = set()           # checks whose nested calls outgrew the budget
         self.codes: dict[Any, str] = {}
         for item in items:
             if "." in item.qualname:  # a method: its instance is not plain data, so never recorded
@@ -353,14 +355,15 @@ class CallRecorder:
         self.table: dict[str, dict] = {}
         self.unplain = 0  # calls left to the instructor: not plain data, an exception, or an in-place change
         self.failed = 0   # calls that could not be recorded because of an error here
-        self.dropped = 0  # recorded nested calls dropped when the table outgrew its budget
+        self.dropped = 0  # recorded nested calls dropped when their check outgrew its budget
 
     def _trace(self, frame, event: str, arg: Any):
         target = self.codes.get(frame.f_code)
         if target is None or event != "call":
             return None
         direct = frame.f_back is not None and frame.f_back.f_code.co_filename in self.callers
-        if not direct and not self.transitive:
+        check = self._check_of(frame)
+        if not direct and check in self.closed:
             return None
         arguments = dict(frame.f_locals)
         if not _is_plain(arguments):
@@ -378,13 +381,23 @@ class CallRecorder:
             if event == "exception":
                 raised.append(arg)
             elif event == "return":
-                self._returned(target, key, before, arguments, arg, bool(raised), direct)
+                self._returned(target, key, before, arguments, arg, bool(raised), None if direct else check)
             return local
 
         return local
 
+    def _check_of(self, frame) -> Any:
+        """The code of the outermost frame in a check module: the check this call is made for."""
+        check = None
+        while frame is not None:
+            if frame.f_code.co_filename in self.callers:
+                check = frame.f_code
+            frame = frame.f_back
+        return check
+
     def _returned(self, target: str, key: str, before: dict, arguments: dict, value: Any, raised: bool,
-                  direct: bool) -> None:
+                  nested_in: Any) -> None:
+        """``nested_in``: the check a nested call was made for, None for a check's own call."""
         try:
             changed = [k for k in arguments if call_key(target, {k: arguments[k]}) != call_key(target, {k: before[k]})]
             if raised or not _is_plain(value) or any(type(arguments[k]) is not np.ndarray for k in changed):
@@ -393,24 +406,21 @@ class CallRecorder:
             entry = {"value": _jsonable(to_plain(value))}
             if changed:
                 entry["mutated"] = {k: _jsonable(to_plain(arguments[k])) for k in changed}
-            if key not in self.table:
-                self.size += len(json.dumps(entry))
+            if nested_in is None:
+                for keys in self._nested.values():
+                    keys.discard(key)  # a check's own call: kept whatever happens to nested ones
+            elif key not in self.table:
+                self._nested.setdefault(nested_in, set()).add(key)
+                self._spent[nested_in] = self._spent.get(nested_in, 0) + len(json.dumps(entry))
             self.table[key] = entry
-            if direct:
-                self._nested.discard(key)
-            else:
-                self._nested.add(key)
-            if self.size > self.budget and self.transitive:
-                self._drop_nested()
+            if nested_in is not None and self._spent[nested_in] > self.budget and nested_in not in self.closed:
+                self.closed.add(nested_in)
+                dropped = self._nested.pop(nested_in, set())
+                for old in dropped:
+                    del self.table[old]
+                self.dropped += len(dropped)
         except Exception:  # noqa: BLE001 - as above
             self.failed += 1
-
-    def _drop_nested(self) -> None:
-        self.transitive = False
-        for key in self._nested:
-            self.size -= len(json.dumps(self.table.pop(key)))
-        self.dropped = len(self._nested)
-        self._nested.clear()
 
     def __enter__(self) -> "CallRecorder":
         sys.settrace(self._trace)

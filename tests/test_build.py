@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import textwrap
 
 from conftest import ROOT, rlcourse_cli
 
@@ -183,21 +184,30 @@ def _appends(items):
     items.append(2.0)
 
 
-def test_nested_calls_are_recorded_within_a_budget_and_the_checks_own_calls_always():
-    """A learning loop in library code can call a reference 100 000 times (ex3: 810 MB of answers): past the
-    budget those calls are dropped, the check module's own calls stay."""
+def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_calls_always():
+    """A learning loop in library code can call a reference 100 000 times (ex3: 810 MB of answers): past a
+    check's budget its nested calls are dropped; its own calls, and other checks' nested calls, stay."""
     from rlcourse import studentlib
 
     library_code = eval(compile("lambda fn, *args: fn(*args)", "<library code>", "eval"))
-    recorder = studentlib.CallRecorder([], callers={__file__}, budget=200)
+    checks = {"library_code": library_code, "_double": _double}
+    exec(compile(textwrap.dedent("""
+        def small_check():
+            library_code(_double, 1.0)
+
+        def learning_check():
+            _double(2.0)                          # the check's own call
+            for x in range(3, 50):
+                library_code(_double, float(x))   # nested: kept until they outgrow 200 bytes
+        """), "<public checks>", "exec"), checks)
+    small_check, learning_check = checks["small_check"], checks["learning_check"]
+    recorder = studentlib.CallRecorder([], callers={"<public checks>"}, budget=200)
     recorder.codes[_double.__code__] = "tests.test_build:_double"
     with recorder:
-        _double(1.0)                                  # the check's own call
-        for x in range(2, 50):
-            library_code(_double, float(x))           # nested: kept until the table outgrows 200 bytes
-        _double(99.0)
-    values = sorted(json.loads(json.dumps(e["value"]))["__float__"] for e in recorder.table.values())
-    assert values == ["198.0", "2.0"] and recorder.dropped > 0 and not recorder.transitive
+        small_check()
+        learning_check()
+    values = sorted(float(e["value"]["__float__"]) for e in recorder.table.values())
+    assert values == [2.0, 4.0] and recorder.dropped > 0 and len(recorder.closed) == 1
 
 
 def _double(x):

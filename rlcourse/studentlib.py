@@ -413,7 +413,7 @@ class CallRecorder:
                 self._nested.setdefault(nested_in, set()).add(key)
                 self._spent[nested_in] = self._spent.get(nested_in, 0) + len(json.dumps(entry))
             self.table[key] = entry
-            if nested_in is not None and self._spent[nested_in] > self.budget and nested_in not in self.closed:
+            if nested_in is not None and self._spent.get(nested_in, 0) > self.budget and nested_in not in self.closed:
                 self.closed.add(nested_in)
                 dropped = self._nested.pop(nested_in, set())
                 for old in dropped:

@@ -196,6 +196,7 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
             library_code(_double, 1.0)
 
         def learning_check():
+            library_code(_double, 1.0)            # small_check's call again: answered already
             _double(2.0)                          # the check's own call
             for x in range(3, 50):
                 library_code(_double, float(x))   # nested: kept until they outgrow 200 bytes
@@ -207,7 +208,7 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
         small_check()
         learning_check()
     values = sorted(float(e["value"]["__float__"]) for e in recorder.table.values())
-    assert values == [2.0, 4.0] and recorder.dropped > 0 and len(recorder.closed) == 1
+    assert values == [2.0, 4.0] and recorder.dropped > 0 and len(recorder.closed) == 1 and recorder.failed == 0
 
 
 def _double(x):

@@ -8,11 +8,9 @@ register_envs()
 __all__ = ["check"]
 
 
-def check(question: str, hidden: bool | None = None) -> float:
-    """Grade one question of the running exercise notebook and print its line; returns the points.
-
-    Hidden checks are included when ``hidden`` is true, or by default under ``nbgrader autograde``.
-    """
+def check(question: str, hidden: bool | None = None) -> None:
+    """Grade one question of the saved exercise notebook and print its lines (nothing is returned, so a check
+    cell shows only them). Hidden checks are included when ``hidden`` is true (the instructor's copy only)."""
     from rlcourse.grading.notebook_check import check as _check
 
-    return _check(question, hidden=hidden)
+    _check(question, hidden=hidden)

@@ -26,6 +26,7 @@ import sys
 import tempfile
 import threading
 import time
+import types
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -313,9 +314,9 @@ def recorded_answer(target: str, message: str, arguments: dict[str, Any]) -> Any
 
 
 def _is_plain(obj: Any, depth: int = 0) -> bool:
-    """Data a recorded answer can stand in for: numbers, strings, Fractions, numeric arrays, and lists, tuples and
-    dicts of them. Not a Generator, a network, a tensor or an object: what a call does to those (drawing numbers,
-    training) would not happen when its answer is replayed."""
+    """Data a recorded answer can stand in for: numbers, strings, Fractions, numeric arrays, module-level functions,
+    and lists, tuples and dicts of them. Not a Generator, a network, a tensor, an object or a closure: what a call
+    does to those (drawing numbers, training) would not happen when its answer is replayed."""
     if depth > 32:
         return False
     if obj is None or type(obj) in (bool, int, float, str, Fraction):
@@ -326,7 +327,8 @@ def _is_plain(obj: Any, depth: int = 0) -> bool:
         return all(_is_plain(x, depth + 1) for x in obj)
     if type(obj) is dict:
         return all(type(k) is str and _is_plain(v, depth + 1) for k, v in obj.items())
-    return False
+    # a function defined at module level (a library learner, say) is its name: the bundle's is the same one
+    return isinstance(obj, types.FunctionType) and "<" not in obj.__qualname__
 
 
 class CallRecorder:

@@ -172,6 +172,23 @@ def test_calls_an_answer_cannot_stand_in_for_are_left_to_the_instructor():
     assert recorder.table == {} and recorder.unplain == 3 and recorder.failed == 0
 
 
+def test_a_module_level_function_argument_is_recorded_by_name_and_a_closure_is_not():
+    from rlcourse import studentlib
+
+    recorder = studentlib.CallRecorder([])
+    recorder.codes[_apply.__code__] = "tests.test_build:_apply"
+    offset = 1.0
+    with recorder:
+        _apply(_double, 3.0)
+        _apply(lambda x: x + offset, 3.0)
+    (key, entry), = recorder.table.items()
+    assert key == studentlib.call_key("tests.test_build:_apply", {"fn": _double, "x": 3.0}) and recorder.unplain == 1
+
+
+def _apply(fn, x):
+    return fn(x)
+
+
 def _draws(rng):
     return float(rng.random())
 

@@ -16,6 +16,7 @@ import time
 import pytest
 from conftest import ROOT
 
+from rlcourse.grading import cgroup
 from rlcourse.grading.sandbox import Limits, LoadRequest, StudentError, StudentProcess
 from rlcourse.studentlib import student_library
 
@@ -309,3 +310,50 @@ def test_an_unprivileged_grader_jails_through_a_user_namespace():
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     assert " passed" in proc.stdout and "skipped" not in proc.stdout.splitlines()[-1]
+
+
+def _groups_of(pid_in_host: int) -> str:
+    with open(f"/proc/{pid_in_host}/cgroup") as fh:
+        return fh.read()
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not cgroup._own_paths(), reason="control groups are the root grader's")
+def test_a_question_shares_one_memory_and_cpu_budget_across_all_its_processes():
+    # the review's attacks: four children of 1.5 GB each under a 3 GB per-process limit, and many spinning
+    # processes in sessions of their own taking the cores of the classmates graded beside them
+    source = '''
+import os, time
+
+def children_allocate(n, mb):
+    pids = []
+    for _ in range(n):
+        pid = os.fork()
+        if pid == 0:
+            block = bytearray(mb * 2**20)
+            for i in range(0, len(block), 4096):
+                block[i] = 1
+            time.sleep(30)
+            os._exit(0)
+        pids.append(pid)
+    time.sleep(8)
+    alive = 0
+    for pid in pids:
+        done, _ = os.waitpid(pid, os.WNOHANG)
+        alive += done == 0
+    return alive
+
+def my_groups():
+    return open("/proc/self/cgroup").read()
+'''
+    with jailed(source, seconds=60) as p:
+        groups = p.my_groups()
+        assert "rlcourse-" in groups  # memory, cpu and pids groups of its own
+        alive = p.children_allocate(4, 600)  # 2.4 GB in all, under a 1024 MB budget for the question
+    assert alive < 4
+    leftover = [g for c in ("memory", "cpu", "pids") for g in
+                __import__("glob").glob(f"{cgroup.ROOT}/{c}/**/rlcourse-*", recursive=True)]
+    deadline = time.monotonic() + 5
+    while leftover and time.monotonic() < deadline:  # the zygote removes them once it has reaped the question
+        time.sleep(0.1)
+        leftover = [g for g in leftover if os.path.isdir(g)]
+    assert not leftover

@@ -24,6 +24,8 @@ import sys
 import tempfile
 import threading
 
+from rlcourse.grading import cgroup
+
 _MAX_REQUEST = 1 << 16
 
 
@@ -171,7 +173,11 @@ def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int) -> None:
     worker.main(answer_fd, request["memory_mb"], request["cpu_seconds"])
 
 
+_groups = cgroup.Releaser()
+
+
 def _reap(status_fds: dict[int, int]) -> None:
+    _groups.release()  # those left over from earlier reaps
     while status_fds:
         try:
             pid, status = os.waitpid(-1, os.WNOHANG)
@@ -179,6 +185,7 @@ def _reap(status_fds: dict[int, int]) -> None:
             return
         if pid == 0:
             return
+        _groups.release(pid)  # the groups the jail made for it
         fd = status_fds.pop(pid, None)
         if fd is not None:
             try:
@@ -209,7 +216,8 @@ def serve(sock: socket.socket, config: dict) -> None:
     signal.signal(signal.SIGCHLD, lambda *_: None)
     status_fds: dict[int, int] = {}
     while True:
-        ready, _, _ = select.select([sock, wake_r], [], [])
+        ready, _, _ = select.select([sock, wake_r], [], [], 0.5 if _groups.pending else None)
+        _groups.release()
         if wake_r in ready:
             os.read(wake_r, 4096)
             _reap(status_fds)

@@ -12,7 +12,9 @@ binary, so it costs a fork and a dozen mounts, ~5 ms, instead of a new interpret
   process outside is visible, signalable or traceable), an empty network namespace, new IPC and UTS ones;
 * an unprivileged identity: as root, a uid of its own per question (so two students never share a uid), else a
   user namespace; every capability dropped, ``no_new_privs`` set, the parent-death signal armed;
-* resource limits: address space, CPU time, processes, open files, file size; no core dumps.
+* resource limits: address space, CPU time, processes, open files, file size; no core dumps; and, where the
+  grader may make control groups, one memory, CPU (one core) and process budget for the question's whole tree
+  (:mod:`cgroup`).
 
 The process that calls :func:`enter` forks: the parent stays outside the PID namespace only to wait for the
 jailed child and end the way it ended (so the forking zygote reaps a status, and killing it kills the jail).
@@ -26,6 +28,8 @@ import resource
 import signal
 import sys
 from dataclasses import dataclass, field
+
+from rlcourse.grading import cgroup
 
 CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC = 0x00020000, 0x04000000, 0x08000000
 CLONE_NEWUSER, CLONE_NEWPID, CLONE_NEWNET = 0x10000000, 0x20000000, 0x40000000
@@ -222,6 +226,9 @@ def enter(spec: JailSpec) -> None:
     try:
         _prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
         if as_root:
+            # the question's whole process tree shares one memory, CPU and process budget (removed by the
+            # zygote when it reaps this process)
+            cgroup.confine(spec.memory_mb, spec.processes)
             _unshare(CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWNET | CLONE_NEWIPC | CLONE_NEWUTS)
         else:
             _unshare(CLONE_NEWUSER | CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWNET | CLONE_NEWIPC | CLONE_NEWUTS)

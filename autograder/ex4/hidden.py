@@ -78,9 +78,8 @@ def hidden_double_random(student):
 @check("q4", "no target network (target_net is q_net): still the semi-gradient", weight=2)
 def hidden_loss_shared(student):
     case = loss_case(160, n=12, gamma=0.95, n_terminal=3)
-    got, want = probe(student, case, shared=True), reference(case, shared=True)
-    for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
-        expect_array(g, w, call=f"target_net is q_net, 12 transitions: gradient of parameter {i}", **TORCH_TOL)
+    _public.expect_online_grads(probe(student, case, shared=True), reference(case, shared=True),
+                                "target_net is q_net, 12 transitions")
 
 
 @check("q4", "bigger batch, more actions, all terminated and none terminated")
@@ -89,9 +88,7 @@ def hidden_loss_cases(student):
         case = loss_case(seed, n=32, n_actions=3, gamma=0.99, n_terminal=n_terminal)
         got, want = probe(student, case), reference(case)
         expect_close(got["value"], want["value"], call=f"32 transitions, {n_terminal} terminated", **TORCH_TOL)
-        for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
-            expect_array(g, w, call=f"32 transitions, {n_terminal} terminated: gradient of parameter {i}",
-                         **TORCH_TOL)
+        _public.expect_online_grads(got, want, f"32 transitions, {n_terminal} terminated")
         expect(not _public.touches_target(got), "the target network received gradients",
                call=f"32 transitions, {n_terminal} terminated")
 

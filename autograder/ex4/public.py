@@ -211,24 +211,30 @@ def loss_value(student):
                  **TORCH_TOL)
 
 
+def expect_online_grads(got, want, call, hint=""):
+    """One gradient per parameter of the online network, each the reference's (a loss that empties the network's
+    parameters leaves fewer gradients: nothing to compare is a failure, not a pass)."""
+    expect(len(got["online_grads"]) == len(want["online_grads"]),
+           f"the online network has {len(got['online_grads'])} parameters after the loss, expected "
+           f"{len(want['online_grads'])}", call=call, hint="compute the loss from the networks; do not change them")
+    for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
+        expect_array(g, w, call=call + f": gradient of online parameter {i}", hint=hint, **TORCH_TOL)
+
+
 @check("q4", "the gradient of w is the semi-gradient", weight=2)
 def loss_gradient(student):
     case = loss_case(61)
-    got, want = probe(student, case), reference(case)
-    for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
-        expect_array(g, w, call=_CALL + f", loss.backward(): gradient of online parameter {i}",
-                     hint="pick Q(s, a | w) of the taken actions with q_net(obs).gather(1, action[:, None]) and "
-                          "compute the targets under torch.no_grad()", **TORCH_TOL)
+    expect_online_grads(probe(student, case), reference(case), _CALL + ", loss.backward()",
+                        hint="pick Q(s, a | w) of the taken actions with q_net(obs).gather(1, action[:, None]) and "
+                             "compute the targets under torch.no_grad()")
 
 
 def expect_same_loss(got, want, call):
     """The student's loss value and online gradients equal the reference's: side properties pay only with them."""
     expect_close(got["value"], want["value"], call=call + ": the loss value",
                  hint="E = 0.5 * mean_j (y_j - Q(s_j, a_j | w))^2", **TORCH_TOL)
-    for i, (g, w) in enumerate(zip(got["online_grads"], want["online_grads"])):
-        expect_array(g, w, call=call + f": gradient of online parameter {i}",
-                     hint="the semi-gradient: Q(s, a | w) of the taken actions, targets under torch.no_grad()",
-                     **TORCH_TOL)
+    expect_online_grads(got, want, call,
+                        hint="the semi-gradient: Q(s, a | w) of the taken actions, targets under torch.no_grad()")
 
 
 def touches_target(got) -> bool:
@@ -302,6 +308,9 @@ def learns(student):
     expect_array(_tensors(student, "dqn_targets", *args), dqn_targets(*args),
                  call="dqn_targets on 5 transitions, 3 actions, the second terminated, gamma 0.9, before training",
                  hint="q6 learns with your dqn_loss and the dqn_targets it calls: make q2 pass first")
+    # the loop applies whatever gradient dqn_loss gives: it must be the DQN semi-gradient, not another learner's
+    case = loss_case(71)
+    expect_same_loss(probe(student, case), reference(case), _CALL + ", before training")
     pieces, cfg = student_pieces(student), LEARNING_CONFIG
     solved, failed, lines = 0, 0, []
     need = len(LEARNING_SEEDS) // 2 + 1

@@ -7,6 +7,7 @@ import copy
 import json
 import os
 import random
+import shutil
 import threading
 
 import mistune
@@ -266,3 +267,18 @@ def test_student_text_cannot_drive_the_graders_terminal(tmp_path, capsys):
     assert "\x1b" not in printed and "\nneeds a look: nobody" not in printed and "notebook of ex2" in printed
     line = question_line(QuestionResult("q1", "f", 0.0, 1.0, "fail", "got \x1b]0;owned\x07 \u202eevil"))
     assert "\x1b" not in line and "\x07" not in line and "\u202e" not in line and "got " in line
+
+
+def test_a_change_of_the_library_changes_the_grader_key(tmp_path):
+    # the review: a fixed learning harness (library code) left the forged grades cached as "unchanged"
+    from rlcourse.course import load
+    from rlcourse.grading.batch import PACKAGE, grader_key
+
+    course = load(ROOT)
+    ex = course.exercise("ex1")
+    package = tmp_path / "rlcourse"
+    shutil.copytree(PACKAGE, package, ignore=shutil.ignore_patterns("__pycache__"))
+    before = grader_key(course, ex, package)
+    assert before == grader_key(course, ex, package)
+    (package / "mountain_car.py").write_text((package / "mountain_car.py").read_text() + "\nTHRESHOLD = 100\n")
+    assert grader_key(course, ex, package) != before

@@ -232,11 +232,17 @@ def cached_record(out: Path, student: str, key: bytes, submission_sha: str, grad
     return (record, "") if current else (None, "")
 
 
-def grader_key(course: Course, ex: Exercise) -> str:
-    """Changes whenever anything that decides the points changes: checks, manifest, released set-up."""
+PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def grader_key(course: Course, ex: Exercise, package: Path = PACKAGE) -> str:
+    """Changes whenever anything that decides the points changes: checks, manifest, released set-up, and the
+    library (references, learning harnesses, the engine and its jail: a fix there must regrade the class)."""
+    library = sorted(p for p in package.rglob("*.py") if "__pycache__" not in p.parts)
     h = hashlib.sha256()
-    for path in sorted(ex.checks_dir.glob("*.py")) + [course.root / "course.toml", ex.release]:
-        h.update(path.name.encode() + (path.read_bytes() if path.is_file() else b""))
+    for path in sorted(ex.checks_dir.glob("*.py")) + [course.root / "course.toml", ex.release] + library:
+        h.update(str(path.relative_to(package.parent) if path.is_relative_to(package) else path.name).encode()
+                 + b"\0" + (path.read_bytes() if path.is_file() else b""))
     return h.hexdigest()
 
 

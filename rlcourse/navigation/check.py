@@ -52,10 +52,10 @@ RING_RULE = "the total latency of the 20 trials over all seeds is smaller with t
 LEARNING_REFERENCE = ("first-5 / last-5 ratios 21.3, 27.1, 44.4, 8.5 (median 24.2) with the ring; total latencies "
                       "1387, 1385, 3017, 587 steps (6376 in all) with the ring against 1342, 2218, 2665, 1158 "
                       "(7383 in all) without it")
-# The pieces are called over the wire (about 37 000 calls with the reference); re-measure on a quiet machine.
-CHECK_TIME = ("about 6.5 minutes with the reference pieces on a machine shared with other jobs (load 8), longer with a "
-              "Python loop over the locations in gabor_amplitudes; a loop over locations and kernels is too slow; the "
-              "limit is 20 minutes")
+# The pieces are called over the wire (about 37 000 calls with the reference): measured with the jailed engine.
+CHECK_TIME = ("about 2 minutes with the reference pieces on a quiet machine (load 1; 6.5 minutes at load 8), about 4 "
+              "minutes with a Python loop over the locations in gabor_amplitudes (one product with all kernels per "
+              "location; load 2-6); a loop over locations and kernels is too slow; the limit is 20 minutes")
 
 
 # ---------------------------------------------------------------- the student's process: probes that only relay

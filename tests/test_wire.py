@@ -40,3 +40,12 @@ def test_ndarray_subclass_arrives_as_a_plain_array():
 def test_non_plain_values_are_refused(value):
     with pytest.raises(wire.WireError):
         wire.to_plain(value)
+
+
+def test_a_huge_header_is_refused_before_it_is_parsed():
+    # the review: 60 MB of {"__float__": ...} dicts grew the checker by ~0.9 GB once parsed
+    frame = wire.dumps({"value": wire.to_plain([0.5] * 400_000)})
+    with pytest.raises(wire.WireError, match="return large data as a numpy array"):
+        wire.loads(frame)
+    big = wire.loads(wire.dumps({"value": wire.to_plain(np.zeros(2_000_000))}))  # the same data as an array
+    assert wire.from_plain(big["value"]).shape == (2_000_000,)

@@ -123,6 +123,7 @@ def rng_ref(seed: int) -> dict:
 
 
 MAGIC = b"RLW2"
+HEADER_LIMIT = 8 * 2**20
 _LENGTH = struct.Struct("<Q")
 HEAD = len(MAGIC) + _LENGTH.size
 
@@ -161,6 +162,9 @@ def loads_payload(payload: bytes) -> dict:
     view = memoryview(payload)
     try:
         (size,) = _LENGTH.unpack_from(view, 0)
+        if size > HEADER_LIMIT:  # parsed, JSON grows ~15x: large data comes as arrays, in raw buffers
+            raise ValueError(f"a header of {size / 2**20:.0f} MB (at most {HEADER_LIMIT / 2**20:.0f} MB of "
+                             "numbers, strings and lists: return large data as a numpy array)")
         header, offset = bytes(view[8:8 + size]), 8 + size
         buffers = []
         while offset < len(view):

@@ -357,3 +357,39 @@ def my_groups():
         time.sleep(0.1)
         leftover = [g for g in leftover if os.path.isdir(g)]
     assert not leftover
+
+
+def test_a_callback_runs_in_the_checker_and_sees_what_the_student_passed():
+    # e.g. a learner handed to the student's nfl_average: what it is shown is recorded here, out of reach
+    source = '''
+import numpy as np
+
+def average(learner, n):
+    return float(np.mean([learner(np.array([i]), i % 2) for i in range(n)]))
+
+def rebinds_and_calls(learner):
+    import rlcourse.grading.worker as w
+    w.Worker._callback = lambda self, key: (lambda *a, **k: 1.0)  # too late: the callback was already made
+    return learner(np.zeros(2), 7)
+
+def bad_call(learner):
+    try:
+        return learner(object())
+    except Exception as exc:
+        return type(exc).__name__ + ": " + str(exc)[:40]
+'''
+    seen = []
+
+    def learner(x, label):
+        seen.append((x.tolist(), label))
+        return float(label) / 2
+
+    with jailed(source) as p:
+        assert p.average(p.callback(learner), 4) == 0.25 and seen == [([0], 0), ([1], 1), ([2], 0), ([3], 1)]
+        assert p.bad_call(p.callback(learner)).startswith("WireError")  # an object cannot cross the wire
+        assert p.average(p.callback(learner), 2) == 0.25  # the protocol is still in step
+        # rebinding the worker changes only what the student's own code gets back from later callbacks: what
+        # reached the checker is what it recorded itself
+        assert p.rebinds_and_calls(p.callback(learner)) == 3.5 and seen[-1] == ([0.0, 0.0], 7)
+        before = len(seen)
+        assert p.average(p.callback(learner), 3) == 1.0 and len(seen) == before

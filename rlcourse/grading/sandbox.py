@@ -114,6 +114,7 @@ class StudentProcess:
         self.scratch = tempfile.mkdtemp(prefix="rlcourse-grade-")
         self.cell_errors: dict[str, str] = {}
         self.last_mutated: list[int] = []
+        self._callbacks: list[Any] = []
         self.stdout = ""
         self._buffer = b""
         read_fd, write_fd = wide_pipe()
@@ -127,14 +128,16 @@ class StudentProcess:
 
     # -- protocol
 
-    def _send(self, request: dict) -> dict:
+    def _write(self, message: dict) -> None:
         if self.proc.poll() is not None:
             raise self._death()
         try:
-            self.proc.stdin.write(wire.dumps(request))
+            self.proc.stdin.write(wire.dumps(message))
             self.proc.stdin.flush()
         except (BrokenPipeError, OSError):
             raise self._death() from None
+
+    def _receive(self) -> dict:
         try:
             head = self._read(wire.HEAD)
             answer = wire.loads_payload(self._read(wire.frame_length(head, ANSWER_LIMIT)))
@@ -144,6 +147,15 @@ class StudentProcess:
         except wire.WireError as exc:
             self.kill()
             raise StudentError("died", f"the process running your code sent {exc}; it was stopped") from None
+        return answer
+
+    def _send(self, request: dict) -> dict:
+        self._write(request)
+        answer = self._receive()
+        while "callback" in answer:  # the student's code called one of ours: it runs here, on plain data
+            self._write(self._run_callback(answer))
+            answer = self._receive()
+        ok, stdout = answer["ok"], answer["stdout"] if "stdout" in answer else ""
         self.stdout = stdout[:STDOUT_KEEP] + (" [...]" if len(stdout) > STDOUT_KEEP else "")
         if not ok:
             fields = [answer.get(k, "") for k in ("kind", "message", "traceback")]
@@ -205,6 +217,25 @@ class StudentProcess:
         """Run a library function ``module:name`` in the student's process (e.g. a training loop that
         takes the student's functions, passed as ``wire.student_ref(name)``)."""
         return self._call({"__library__": target}, args, kwargs)
+
+    def callback(self, fn: Any) -> dict:
+        """``fn`` as an argument of a call: the student's code gets a function that calls ``fn`` *here*, in the
+        checker, with plain data (so what it records or computes cannot be rebound by the student's code)."""
+        self._callbacks.append(fn)
+        return {"__callback__": len(self._callbacks) - 1}
+
+    def _run_callback(self, request: dict) -> dict:
+        key = request.get("callback")
+        if type(key) is not int or not 0 <= key < len(self._callbacks):
+            return {"op": "raise", "message": f"there is no callback {key!r}"}
+        try:
+            args = wire.from_plain(request.get("args", []))
+            kwargs = wire.from_plain(request.get("kwargs", {"__dict__": {}}))
+            if type(args) is not list or type(kwargs) is not dict:
+                raise wire.WireError("a call without its arguments")
+            return {"op": "return", "value": wire.to_plain(self._callbacks[key](*args, **kwargs))}
+        except Exception as exc:  # the student's arguments were wrong: it is raised in their code
+            return {"op": "raise", "message": f"{type(exc).__name__}: {exc}"}
 
     def instance(self, name: str, *args: Any, **kwargs: Any) -> "StudentObject":
         """Construct the student's class ``name``; the object stays in the student's process."""

@@ -109,7 +109,7 @@ def from_plain(data: Any, token: Callable[[dict], Any] | None = None) -> Any:
     raise WireError(_describe(data))
 
 
-TOKENS = {"__student__", "__rng__", "__object__"}
+TOKENS = {"__student__", "__rng__", "__object__", "__callback__"}
 
 
 def student_ref(name: str) -> dict:

@@ -138,6 +138,8 @@ class Worker:
             return np.random.default_rng(data["__rng__"])
         if "__object__" in data:
             return self._object(data["__object__"])
+        if "__callback__" in data:
+            return self._callback(data["__callback__"])
         return self._student_function(data["__student__"])
 
     def _student_function(self, name: str) -> Any:
@@ -147,6 +149,19 @@ class Worker:
         if not callable(fn):
             raise _Undefined(f"{name} is defined but is not a function (it is a {type(fn).__name__})")
         return fn
+
+    def _callback(self, key: Any) -> Any:
+        """A function that runs in the checker: each call sends its arguments there and waits for the value."""
+
+        def call_checker(*args: Any, **kwargs: Any) -> Any:
+            self.out.write(wire.dumps({"ok": True, "callback": key, "args": wire.to_plain(list(args)),
+                                       "kwargs": wire.to_plain(kwargs), "stdout": ""}))
+            reply = next(self._requests)
+            if reply.get("op") != "return":
+                raise RuntimeError(reply.get("message", "the checker refused the call"))
+            return wire.from_plain(reply.get("value"))
+
+        return call_checker
 
     def _object(self, key: Any) -> Any:
         if type(key) is not int or key not in self.objects:
@@ -190,7 +205,8 @@ class Worker:
             yield wire.loads_payload(_read_exactly(stdin, wire.frame_length(head, 1 << 40)) or b"")
 
     def serve(self) -> None:
-        for request in self.requests():
+        self._requests = self.requests()  # shared with the callbacks, which read their replies from it
+        for request in self._requests:
             try:
                 answer = self.load(request) if request["op"] == "load" else self.call(request)
             except _Undefined as exc:

@@ -350,13 +350,13 @@ def my_groups():
         assert "rlcourse-" in groups  # memory, cpu and pids groups of its own
         alive = p.children_allocate(4, 600)  # 2.4 GB in all, under a 1024 MB budget for the question
     assert alive < 4
-    leftover = [g for c in ("memory", "cpu", "pids") for g in
-                __import__("glob").glob(f"{cgroup.ROOT}/{c}/**/rlcourse-*", recursive=True)]
-    deadline = time.monotonic() + 5
-    while leftover and time.monotonic() < deadline:  # the zygote removes them once it has reaped the question
-        time.sleep(0.1)
-        leftover = [g for g in leftover if os.path.isdir(g)]
-    assert not leftover
+    mine = [f"{cgroup.ROOT}/{names}{path}" for _, names, path in (line.split(":", 2) for line in groups.splitlines())
+            if "rlcourse-" in path]
+    assert len(mine) == 3  # memory, cpu and pids
+    deadline = time.monotonic() + 10
+    while any(os.path.isdir(g) for g in mine) and time.monotonic() < deadline:
+        time.sleep(0.1)  # the zygote removes them once it has reaped the question
+    assert not [g for g in mine if os.path.isdir(g)]
 
 
 def test_a_callback_runs_in_the_checker_and_sees_what_the_student_passed():

@@ -90,12 +90,23 @@ def release_groups(groups: list[str]) -> list[str]:
     return left
 
 
+def _listdir(path: str) -> list[str]:
+    try:
+        return os.listdir(path)
+    except OSError:
+        return []
+
+
 class Releaser:
     """Removes the groups of reaped processes, again later for those whose last process is still exiting
     (a question killed on time-out: its jailed PID 1 dies after the process the zygote reaps)."""
 
     def __init__(self) -> None:
-        self.pending: list[str] = []
+        # groups an earlier zygote left (it was killed before its questions ended): removed once empty
+        self.pending: list[str] = [os.path.join(ROOT, controller, base.lstrip("/"), name)
+                                   for controller, base in _own_paths().items()
+                                   for name in _listdir(os.path.join(ROOT, controller, base.lstrip("/")))
+                                   if name.startswith("rlcourse-")]
 
     def release(self, pid: int | None = None) -> None:
         if pid is not None:

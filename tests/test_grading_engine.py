@@ -225,3 +225,26 @@ def test_a_check_declared_twice_or_outside_a_load_is_refused(tmp_path):
         load_checks(_exercise_with_checks(tmp_path, twice), hidden=False)
     with pytest.raises(RuntimeError, match="declared only while rlcourse loads a check module"):
         check("q1", "stray")(lambda student: None)
+
+
+def test_a_check_only_the_instructor_can_decide_counts_neither_way():
+    # the student bundle's preview: a public check whose reference call has no recorded answer
+    from rlcourse.grading.checks import Check
+    from rlcourse.grading.engine import grade_question
+    from rlcourse.grading.notebook import answer_cells, read_notebook, setup_cells
+    from rlcourse.studentlib import InstructorOnly, student_library
+
+    def decided(student):
+        assert student.q_values([[1.0, 0.0]], [1.0, 2.0]) is not None
+
+    def undecidable(student):
+        raise InstructorOnly("this check can only be decided by the instructor's grader")
+
+    course = load(ROOT)
+    ex = course.exercise("ex1")
+    nb = read_notebook(ex.source)
+    result = grade_question(course, ex, ex.question("q2"), answer_cells(nb, "ex1"), setup_cells(nb, "ex1"),
+                            [Check("q2", "decided", decided), Check("q2", "needs the grader", undecidable)],
+                            str(student_library(course)))
+    assert result.points == result.max_points and result.verdict == "instructor"
+    assert "instructor's grader" in result.message

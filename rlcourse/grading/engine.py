@@ -21,7 +21,7 @@ from rlcourse.grading import checks as checks_mod
 from rlcourse.grading.notebook import (answer_cells, cell_error, check_belongs, defined_names, imported_modules,
                                        read_notebook, setup_cells)
 from rlcourse.grading.sandbox import VERDICTS, Limits, LoadRequest, StudentError, StudentProcess
-from rlcourse.studentlib import student_library
+from rlcourse.studentlib import InstructorOnly, student_library
 
 
 @dataclass
@@ -191,10 +191,12 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                 results.append(CheckResult(chk.name, err.verdict, message, chk.weight, chk.hidden, trace))
                 if err.fatal:
                     fatal = err
+            except InstructorOnly as exc:  # the student bundle's preview: not decidable here, counted neither way
+                results.append(CheckResult(chk.name, "instructor", str(exc), chk.weight, chk.hidden))
             except Exception as exc:  # a bug in the check itself: say so rather than blame the student
                 results.append(CheckResult(chk.name, "error", f"the check itself failed ({exc!r}); "
                                            "please tell the course staff", chk.weight, chk.hidden))
-    total = sum(r.weight for r in results)
+    total = sum(r.weight for r in results if r.verdict != "instructor")
     earned = sum(r.weight for r in results if r.verdict == "pass")
     points = round(question.points * earned / total, 4) if total else 0.0
     verdict = _worst([r.verdict for r in results]) if results else "error"

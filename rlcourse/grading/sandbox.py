@@ -24,7 +24,8 @@ except ImportError:  # Windows: a student's preview, without the jail
     fcntl = None
 
 # Verdicts, worst last: the verdict of a question is the worst of its checks'.
-VERDICTS = ("pass", "fail", "error", "timeout", "memory")
+VERDICTS = ("pass", "instructor", "fail", "error", "timeout", "memory")  # "instructor": decided by the
+# instructor's grading only (a student bundle has no recorded answer for it); it counts neither way
 
 
 class StudentError(Exception):

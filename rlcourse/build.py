@@ -36,6 +36,12 @@ Set up once (Python >= 3.10), in this folder:
 
     python3 -m venv .venv
     .venv/bin/pip install -c constraints.txt -e .
+    .venv/bin/jupyter labextension disable --level=sys_prefix @jupyter/nbgrader:validate-assignment
+    .venv/bin/jupyter labextension lock --level=sys_prefix @jupyter/nbgrader:validate-assignment
+
+(The last two lines hide nbgrader's Validate button: it cannot run the course's checks and would report
+"partial credit" for any notebook. Use `check("q1")` in the notebook, or `rlcourse check` below.)
+In a folder holding your `exN.ipynb`, `rlcourse check exN` grades that copy.
 
 Where things are:
 

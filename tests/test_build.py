@@ -230,3 +230,11 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
 
 def _double(x):
     return 2 * x
+
+
+def test_the_student_readme_hides_nbgrader_validate_button():
+    # Validate runs in a kernel without the course's checks: it would report partial credit for any notebook
+    from rlcourse.build import STUDENT_README
+
+    assert "labextension disable --level=sys_prefix @jupyter/nbgrader:validate-assignment" in STUDENT_README
+    assert "labextension lock --level=sys_prefix @jupyter/nbgrader:validate-assignment" in STUDENT_README

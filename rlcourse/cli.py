@@ -45,6 +45,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     from rlcourse.grading.report import exercise_report, progress_lines
 
     course = load_course(check_notebooks=False)
+    if args.hidden and not course.exercise(args.exercise).checks_dir.joinpath("hidden.py").is_file():
+        print("error: --hidden needs the instructor's hidden checks; this copy of the course has only the public "
+              "ones (run without --hidden)", file=sys.stderr)
+        return 2
     path, first_line = notebook_to_check(course.exercise(args.exercise), args.notebook)
     print(first_line, file=sys.stderr if args.json else sys.stdout, flush=True)
     try:
@@ -74,15 +78,34 @@ def cmd_grade(args: argparse.Namespace) -> int:
                         isolation="off" if args.no_isolation else "required")
 
 
+def instructor_only(command: str) -> int | None:
+    """In the student bundle (no solutions, no hidden checks) an instructor's command says so and exits 2."""
+    course = load_course(check_notebooks=False)
+    if (course.root / "solutions").is_dir() and any(ex.checks_dir.joinpath("hidden.py").is_file()
+                                                   for ex in course.exercises):
+        return None
+    print(f"error: `rlcourse {command}` is an instructor's command: this is the student bundle, which holds no "
+          "solutions and no hidden checks; `rlcourse check exN` grades your notebook with the public checks",
+          file=sys.stderr)
+    return 2
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     from rlcourse.validate import validate
 
+    refused = instructor_only("validate")
+    if refused is not None:
+        return refused
     return validate(args.exercises, solutions_only=args.solutions_only, standard_only=args.standard_only)
 
 
 def cmd_build(args: argparse.Namespace) -> int:
     from rlcourse import build
 
+    if args.what in ("exercises", "solutions", "release"):
+        refused = instructor_only(f"build {args.what}")
+        if refused is not None:
+            return refused
     return build.main(args.what, check=args.check, out=Path(args.out) if args.out else None,
                       exercises=args.exercises, with_solutions=args.with_solutions or [],
                       lectures_from=Path(args.lectures_from) if args.lectures_from else None, force=args.force)

@@ -42,14 +42,18 @@ def bundle(tmp_path_factory, executed_lectures) -> Path:
     return out
 
 
-def bundle_check(bundle: Path, *args: str) -> subprocess.CompletedProcess:
-    """`rlcourse check` with the bundle's own rlcourse (not the editable install of this repository)."""
+def bundle_cli(bundle: Path, *args: str) -> subprocess.CompletedProcess:
+    """`rlcourse ARGS` with the bundle's own rlcourse (not the editable install of this repository)."""
     code = (f"import sys\nsys.path.insert(0, {str(bundle)!r})\nimport rlcourse\n"
             f"assert rlcourse.__file__.startswith({str(bundle)!r}), rlcourse.__file__\n"
             "from rlcourse.cli import main\nsys.exit(main(sys.argv[1:]))\n")
     env = {k: v for k, v in os.environ.items() if k != "RLCOURSE_ROOT"}
-    return subprocess.run([sys.executable, "-c", code, "check", *args], cwd=bundle, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-c", code, *args], cwd=bundle, capture_output=True, text=True,
                           env=env, timeout=900)
+
+
+def bundle_check(bundle: Path, *args: str) -> subprocess.CompletedProcess:
+    return bundle_cli(bundle, "check", *args)
 
 
 def test_the_bundle_holds_no_line_of_any_solution_and_no_hidden_check(bundle, course):
@@ -137,3 +141,10 @@ def test_bundle_checks_ex1_in_a_fresh_virtualenv(bundle, course, tmp_path):
     full = subprocess.run([str(venv / "bin/rlcourse"), "check", "ex1", "--notebook", str(answered)], cwd=bundle,
                           env=env, capture_output=True, text=True)
     assert full.returncode == 0 and "Total: 10/10" in full.stdout, full.stdout + full.stderr
+
+
+@pytest.mark.parametrize("command", [["validate"], ["build", "exercises"], ["check", "ex1", "--hidden"]])
+def test_instructor_commands_say_so_in_the_bundle(bundle, command):
+    out = bundle_cli(bundle, *command)
+    assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr[-2000:]
+    assert "instructor" in out.stderr

@@ -2,10 +2,11 @@
 
 Two ways to run SARSA on Mountain Car:
 
-* :func:`run_sarsa` — the plain one-run loop on a real gymnasium env (``MountainCar-v0``), one step
-  at a time, with PLUGGABLE ``rbf_features``, ``q_values``, ``epsilon_greedy`` and ``sarsa_update``
-  (defaults: the library's references). The exercise's learning question runs the student's four
-  functions through it: :func:`learning_check`, configured by :data:`LEARNING_CHECK`.
+* :func:`run_sarsa` — SARSA(0) on real gymnasium envs (``MountainCar-v0``), one run per seed stepped
+  together, with ex1's four functions reached through batches of calls (:data:`Calls`): here
+  (:func:`local_calls`) or in the student's process, so that the loop, the envs, their random streams and
+  the statistic stay in the grader's. The exercise's learning question: :func:`learning_check`,
+  configured by :data:`LEARNING_CHECK`.
 * :func:`train_sarsa_lambda` / :func:`learning_curves` — SARSA(λ) for R independent runs at once on
   :class:`BatchMountainCar`, for the lecture's curves averaged over many runs.
 
@@ -25,6 +26,7 @@ from tqdm.auto import tqdm
 from rlcourse import features as _features
 from rlcourse import linear as _linear
 from rlcourse.features import FeatureMap
+from rlcourse.grading import probes as _probes
 from rlcourse.linear import SarsaLambda, TraceKind, batch_epsilon_greedy
 
 # Gymnasium's own constants, read from its env (not retyped).
@@ -92,84 +94,206 @@ def make_env(max_episode_steps: int | None = None) -> gym.Env:
 
 
 # ----------------------------------------------------------------------------------------------------------
-# The plain one-run SARSA(0) loop with pluggable functions (exercise ex1, q5)
+# SARSA(0) with ex1's four functions, several seeds stepped together (exercise ex1, q5)
 # ----------------------------------------------------------------------------------------------------------
 
+#: ``calls(requests, common) -> values``: the values of a batch of calls ``(function name, arguments)``, in
+#: order, where an argument ``probes.chain_value(k)`` stands for the value of call k of the same batch and
+#: ``probes.chain_common(j)`` for ``common[j]`` (see :func:`rlcourse.grading.probes.call_chain`).
+#: :func:`local_calls` makes one from Python functions; the grader's (``rlcourse.grading.harness_ex1``) sends
+#: each batch to the student's process in one message, so the loop below, the environments, their random
+#: streams and the statistic stay in the grader's process while the student's functions run in theirs, and
+#: every value they return comes back to be checked.
+Calls = Callable[[list, list], list]
+
+
+class LearningCheckError(ValueError):
+    """One of the four functions returned what the training loop cannot use (says which, what, on which input)."""
+
+
+def local_calls(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable,
+                sarsa_update: Callable) -> Calls:
+    """:data:`Calls` that call the four functions here, in this process."""
+    functions = {"rbf_features": rbf_features, "q_values": q_values, "epsilon_greedy": epsilon_greedy,
+                 "sarsa_update": sarsa_update}
+    return lambda requests, common: _probes.call_chain([(functions[name], args) for name, args in requests],
+                                                       common)
+
+
+def real_array(value, shape: tuple, what: str, error: type[Exception] = LearningCheckError) -> np.ndarray:
+    """``value`` (a function's return value) as a float array of ``shape``; else ``error`` saying ``what`` came
+    back (a list or tuple of numbers is accepted, as from the wire)."""
+    if isinstance(value, (list, tuple)):
+        try:
+            value = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            pass
+    if not isinstance(value, np.ndarray) or value.dtype.kind not in "iuf":
+        kind = f"an array of dtype {value.dtype}" if isinstance(value, np.ndarray) else f"{value!r:.60}"
+        raise error(f"{what}: expected a real array of shape {shape}, got {kind}")
+    if value.shape != shape:
+        raise error(f"{what}: expected shape {shape}, got shape {value.shape}")
+    return np.asarray(value, dtype=float)
+
+
+def _action(value, n_actions: int, what: str) -> int:
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or not 0 <= value < n_actions:
+        raise LearningCheckError(f"{what}: expected an int action in 0..{n_actions - 1}, got {value!r:.100}")
+    return int(value)
+
+
+@dataclass
+class _Run:
+    """One seed's training run: its env, its agent's random stream, and where it is in its loop."""
+    env: gym.Env
+    rng: np.random.Generator         # the agent's stream: one fresh Generator for each epsilon_greedy call
+    weights: np.ndarray
+    start: np.ndarray                # the weights when the episode began
+    obs: np.ndarray                  # the observation whose features come next
+    phi: np.ndarray | None = None    # features and action of the state the env last stepped from
+    action: int = 0                  # (phi None: the episode has not taken its first step yet)
+    reward: float = 0.0
+    terminated: bool = False
+    over: bool = False               # the last step ended the episode (terminated, or max_steps)
+    episode: int = 0
+    t: int = 0                       # steps of this episode
+    total: int = 0                   # steps of the run
+
+
 def run_sarsa(
-    env: gym.Env,
+    calls: Calls,
     *,
+    seeds: tuple[int, ...],
     episodes: int,
-    seed: int,
-    rbf_features: Callable = _features.rbf_features,
-    q_values: Callable = _linear.q_values,
-    epsilon_greedy: Callable = _linear.epsilon_greedy,
-    sarsa_update: Callable = _linear.sarsa_update,
     centers: np.ndarray,
     widths: np.ndarray,
     alpha: float,
     gamma: float = 1.0,
     epsilon: float = 0.0,
     max_steps: int = 10_000,
+    max_total_steps: int | None = None,
+    rng_arg: Callable[[int], object] = np.random.default_rng,
 ) -> np.ndarray:
-    """Semi-gradient SARSA(0) on a gymnasium env, one step at a time; returns steps per episode (episodes,).
+    """Semi-gradient SARSA(0) on gymnasium's ``MountainCar-v0``, one run per seed; steps per episode
+    (len(seeds), episodes).
 
-    Per step: φ = rbf_features(s, centers, widths); a' = epsilon_greedy(q_values(w, φ'), ε, rng);
+    Per step of a run: φ' = rbf_features(s', centers, widths); a' = epsilon_greedy(q_values(w, φ'), ε, rng);
     w ← sarsa_update(w, φ, a, r, φ', a', terminated, α, γ). Weights start at 0 (optimistic for reward −1).
-    An episode ends when the env terminates or truncates, or after ``max_steps`` steps (a safety cap
-    for learners that never reach the goal); a cut episode counts ``max_steps``. If the weights or the
-    Q-values stop being finite (a diverging update), training stops and every remaining episode counts
-    ``max_steps``.
-    ``seed`` seeds both the agent's Generator and the env's first reset.
+    The runs are stepped together: one batch of :data:`Calls` is one step of every run (those four calls,
+    chained), and each value is checked here before the run goes on.
+    An episode ends when the env terminates, or after ``max_steps`` steps (counted ``max_steps``). If the
+    Q-values or the updated weights are not finite (a diverging learner), that run stops: the episode and all
+    later ones count ``max_steps``. So do the episodes after one whose updates left the weights as they were
+    (nothing learnt: every correct update changes them, δ = −1 at the first step), and those of a run out of
+    its ``max_total_steps`` steps (a budget: a learner far slower than the reference is not waited for).
+    ``seed`` seeds the env's first reset and the agent's stream, from which each epsilon_greedy call gets a
+    fresh Generator, ``rng_arg(s)`` for the next draw s of the stream: ``numpy.random.default_rng`` here,
+    ``wire.rng_ref`` (the Generator built in the student's process) for the grader.
+    Raises :class:`LearningCheckError` when a function returns a value of the wrong kind or shape.
     """
-    with np.errstate(all="ignore"):  # a diverging learner is detected below, not by floating-point warnings
-        return _run_sarsa(env, episodes, seed, rbf_features, q_values, epsilon_greedy, sarsa_update,
-                          centers, widths, alpha, gamma, epsilon, max_steps)
-
-
-def _run_sarsa(env, episodes, seed, rbf_features, q_values, epsilon_greedy, sarsa_update,
-               centers, widths, alpha, gamma, epsilon, max_steps) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    weights = np.zeros((int(env.action_space.n), len(centers)))
-    steps = np.full(episodes, max_steps, dtype=int)
-    for episode in range(episodes):
-        obs, _ = env.reset(seed=seed if episode == 0 else None)
-        phi = rbf_features(obs, centers, widths)
-        action = epsilon_greedy(q_values(weights, phi), epsilon, rng)
-        for t in range(1, max_steps + 1):
-            obs, reward, terminated, truncated, _ = env.step(int(action))
-            phi_next = rbf_features(obs, centers, widths)
-            q_next = q_values(weights, phi_next)
-            if not np.isfinite(q_next).all():
-                return steps  # diverged: this and all later episodes count max_steps
-            action_next = epsilon_greedy(q_next, epsilon, rng)
-            weights = np.asarray(sarsa_update(weights, phi, action, reward, phi_next, action_next,
-                                              terminated, alpha, gamma))
-            if not np.isfinite(weights).all():
-                return steps
-            if terminated or truncated:
-                break
-            phi, action = phi_next, action_next
-        steps[episode] = t
+    runs = []
+    for seed in seeds:
+        env = make_env(max_episode_steps=max_steps)
+        weights = np.zeros((int(env.action_space.n), len(centers)))
+        runs.append(_Run(env, np.random.default_rng(seed), weights, weights, env.reset(seed=seed)[0]))
+    steps = np.full((len(runs), episodes), max_steps, dtype=int)
+    live = list(range(len(runs))) if episodes > 0 else []
+    try:
+        with np.errstate(all="ignore"):  # a diverging learner is detected below, not by floating-point warnings
+            while live:
+                live = _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg,
+                                   max_total_steps)
+    finally:
+        for run in runs:
+            run.env.close()
     return steps
+
+
+def _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg, budget) -> list[int]:
+    """One step of every live run, in one batch of calls; returns the runs still live."""
+    earlier, common = _probes.chain_value, _probes.chain_common
+    requests, first, shared = [], {}, [centers, widths]
+    for i in live:
+        run = runs[i]
+        k = first[i] = len(requests)
+        weights = common(len(shared))
+        shared.append(run.weights)
+        requests += [("rbf_features", (run.obs, common(0), common(1))),
+                     ("q_values", (weights, earlier(k))),
+                     ("epsilon_greedy", (earlier(k + 1), epsilon, rng_arg(int(run.rng.integers(2**63)))))]
+        if run.phi is not None:
+            requests.append(("sarsa_update", (weights, run.phi, run.action, run.reward, earlier(k),
+                                              earlier(k + 2), run.terminated, alpha, gamma)))
+    values = calls(requests, shared)
+    if not isinstance(values, list) or len(values) != len(requests):
+        raise LearningCheckError(f"a batch of {len(requests)} calls came back as "
+                                 f"{len(values) if isinstance(values, list) else type(values).__name__} values")
+    n_actions, n_features = runs[live[0]].weights.shape
+    still = []
+    for i in live:
+        run, k = runs[i], first[i]
+        phi = real_array(values[k], (n_features,), f"rbf_features returned, for one state of shape "
+                          f"{np.shape(run.obs)} and {n_features} centres, a value")
+        q = real_array(values[k + 1], (n_actions,), f"q_values returned, for weights of shape "
+                        f"{(n_actions, n_features)} and features of shape ({n_features},), a value")
+        if not np.isfinite(q).all():
+            continue  # diverged: this episode and the later ones count max_steps
+        action = _action(values[k + 2], n_actions, f"epsilon_greedy returned, for Q-values of shape ({n_actions},)")
+        if run.phi is not None:
+            weights = real_array(values[k + 3], run.weights.shape, f"sarsa_update returned, for weights of shape "
+                                  f"{run.weights.shape}, a value")
+            if not np.isfinite(weights).all():
+                continue
+            run.weights = weights
+        if run.over:
+            steps[i, run.episode] = run.t
+            run.episode += 1
+            if run.episode < steps.shape[1] and not np.array_equal(run.weights, run.start):  # else nothing learnt
+                run.obs, run.phi, run.over, run.t, run.start = run.env.reset()[0], None, False, 0, run.weights
+                still.append(i)
+            continue
+        if budget is not None and run.total >= budget:
+            continue  # out of steps: this episode and the later ones count max_steps
+        run.phi, run.action = phi, action
+        run.obs, run.reward, run.terminated, truncated, _ = run.env.step(action)
+        run.t += 1
+        run.total += 1
+        run.over = bool(run.terminated or truncated)
+        still.append(i)
+    return still
 
 
 #: The learning question's fixed configuration and threshold (ex1 q5).
 #:
 #: Plain SARSA(0) (no traces) through :func:`run_sarsa` on ``MountainCar-v0`` without its 200-step cap,
 #: Gaussian RBF on an 8 × 8 grid of cell centres over the observation box, σ = 0.6 cell per dimension,
-#: α = 0.5, γ = 1, ε = 0 (greedy; Q = 0 is optimistic for reward −1), at most 1000 steps per episode.
-#: Statistic: mean steps per episode over the last 10 of 40 episodes, averaged over seeds 0, 1, 2;
+#: α = 0.5, γ = 1, ε = 0 (greedy; Q = 0 is optimistic for reward −1), at most 1000 steps per episode and
+#: 15 000 per run (a budget: unfinished episodes count 1000; so do those after an episode that left the
+#: weights unchanged, or once the Q-values or weights stop being finite). Each epsilon_greedy call gets a fresh
+#: Generator seeded from the run's stream (the check builds it in the student's process; ties are broken
+#: with it). Statistic: mean steps per episode over the last 10 of 40 episodes, averaged over seeds 0, 1, 2;
 #: pass when ≤ 200.
 #:
-#: Measured (2 cores shared, one process):
-#:   references: 143.3 (seeds 0/1/2: 142.7, 141.7, 145.4), 0.7 s CPU for the 3 seeds;
-#:       over seeds 0–29 the per-seed value ranges 118–148 (mean 137), so 200 leaves ≥ 35 % margin.
-#:   caught (fail): wrong sign of the update 919; updating every action's row 1000; one width for both
-#:       dimensions (σ = widths[0]) 1000 (Q diverges: stopped after 0.1 s); exp(−Σ z²) without the ½ 721;
-#:       ε-greedy with ε and 1 − ε swapped 1000. The others take 3–5 s CPU (their episodes hit the cap).
-#:   not caught (they learn, q2–q4's unit checks catch them): Q-learning's max_a Q(s', a) instead of
-#:       Q(s', a') 143.3 (identical with ε = 0: a' is the greedy action), bootstrapping through the
-#:       terminal step 136.1, argmax without random tie-breaking 136.4.
+#: Measured with the references (the same numbers in the grader, which runs this loop in its own process and
+#: calls the student's functions over the wire, one batch per step of the three runs):
+#:   139.7 (seeds 0/1/2: 133.9, 139.4, 145.8); over seeds 0–29 the per-seed value ranges 118–150 (mean 135;
+#:   the worst of ten triples of seeds 144), so 200 leaves ≥ 33 % margin; the steps a run takes in all are
+#:   7224–7613 over seeds 0–29, half the budget. Other correct ε-greedy draws (ties by rng.integers, or
+#:   np.isclose): 139.2, 136.1.
+#:   Caught (fail): wrong sign of the update 1000; updating every action's row 1000; one width for both
+#:   dimensions (σ = widths[0]) 1000 (Q diverges within the first episode); exp(−Σ z²) without the ½ 1000
+#:   (out of budget); ε-greedy with ε and 1 − ε swapped 1000; constant actions 1000 (out of budget); an
+#:   update returning zeros or its weights 1000 after the first episode (unchanged weights); zero, constant or
+#:   echoed features, Q-values or actions: a failed check (a value of the wrong shape or kind) or an error.
+#:   Not caught (they learn; q2–q4's unit checks catch them): Q-learning's max_a Q(s', a) instead of
+#:   Q(s', a') 139.7 (identical with ε = 0: a' is the greedy action), bootstrapping through the terminal
+#:   step 142.9, argmax without random tie-breaking 136.4, np.random instead of rng 145.5, a random action
+#:   that excludes the greedy one 139.7 (ε = 0), in-place updates 139.7, (n_actions, N) batch Q-values 139.7.
+#:   Cost: the references' 7363 lockstep steps take ~1 ms each in the grader (both processes: one round trip
+#:   with 12 calls); a learner that never reaches the goal stops at the budget, 15 000 steps.
 LEARNING_CHECK: dict = dict(
     seeds=(0, 1, 2),
     episodes=40,
@@ -181,12 +305,30 @@ LEARNING_CHECK: dict = dict(
     gamma=1.0,
     epsilon=0.0,
     max_steps=1_000,
+    max_total_steps=15_000,
 )
 
 
 def learning_check_features() -> tuple[np.ndarray, np.ndarray]:
     """Centres (64, 2) and widths (2,) of :data:`LEARNING_CHECK`'s RBF grid."""
     return _features.rbf_grid(LOW, HIGH, LEARNING_CHECK["n_per_dim"], LEARNING_CHECK["width_scale"])
+
+
+def learning_check_run(
+    calls: Calls,
+    rng_arg: Callable[[int], object] = np.random.default_rng,
+    seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
+    episodes: int = LEARNING_CHECK["episodes"],
+) -> np.ndarray:
+    """Steps per episode (len(seeds), episodes) of :func:`run_sarsa` in the fixed configuration
+    :data:`LEARNING_CHECK`, the four functions reached through ``calls``.
+
+    Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK["threshold"]``.
+    """
+    centers, widths = learning_check_features()
+    cfg = {k: LEARNING_CHECK[k] for k in ("alpha", "gamma", "epsilon", "max_steps", "max_total_steps")}
+    return run_sarsa(calls, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
+                     rng_arg=rng_arg, **cfg)
 
 
 def learning_check(
@@ -197,23 +339,10 @@ def learning_check(
     seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
     episodes: int = LEARNING_CHECK["episodes"],
 ) -> np.ndarray:
-    """Steps per episode (len(seeds), episodes) of :func:`run_sarsa` with the given four functions,
-    on ``MountainCar-v0`` without its 200-step cap, in the fixed configuration :data:`LEARNING_CHECK`.
-
-    Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK["threshold"]``.
-    """
-    centers, widths = learning_check_features()
-    cfg = {k: LEARNING_CHECK[k] for k in ("alpha", "gamma", "epsilon", "max_steps")}
-    env = make_env(max_episode_steps=cfg["max_steps"])
-    try:
-        return np.stack([
-            run_sarsa(env, episodes=episodes, seed=seed, rbf_features=rbf_features, q_values=q_values,
-                      epsilon_greedy=epsilon_greedy, sarsa_update=sarsa_update, centers=centers,
-                      widths=widths, **cfg)
-            for seed in seeds
-        ])
-    finally:
-        env.close()
+    """:func:`learning_check_run` with the four functions called here: the same numbers as ex1 q5's check,
+    which runs this loop in the grader and calls the student's functions in their process."""
+    return learning_check_run(local_calls(rbf_features, q_values, epsilon_greedy, sarsa_update),
+                              seeds=seeds, episodes=episodes)
 
 
 def learning_statistic(steps: np.ndarray, last: int = LEARNING_CHECK["last"]) -> float:

@@ -1,7 +1,8 @@
-"""ex2's grading harnesses (rlcourse.grading.probes), run here with the library references in place of a student.
+"""ex2's grading harnesses (rlcourse.grading.harness_ex2 in the checker, the raw-output probes of
+rlcourse.grading.probes), run here with the library references in place of a student, through the wire's encoding.
 
 `rlcourse validate ex2` (the lead's suite) covers solution, stub and mistakes; these tests pin the harnesses
-themselves to known values: the references must come out exactly, and their results must cross the wire.
+themselves to known values: the references must come out exactly as the library computes them.
 """
 from __future__ import annotations
 
@@ -17,7 +18,12 @@ from rlcourse.gradients import (
     semi_gradient_v,
     td_error,
 )
-from rlcourse.grading import probes, wire
+from rlcourse.asplit import ASplitEnv, run_td, tail_average
+from rlcourse.grading import harness_ex2 as harness
+from rlcourse.grading import probes
+from rlcourse.grading.checks import CheckFailed
+from rlcourse.grading.harness_ex1 import LocalStudent
+from rlcourse.tabular_limit import tabular_limit_gaps
 
 
 def _transitions(seed: int, n: int = 12):
@@ -41,10 +47,14 @@ def test_state_value_gradient_rejects_a_wrong_shape():
         probes.state_value_gradient(lambda w, *args: np.zeros(3))(np.zeros(3), np.ones(3), 0.0, np.ones(3), False, 1.0)
 
 
+def _student(**functions):
+    return LocalStudent(functions)
+
+
 def test_loss_gradients_with_and_without_stop_gradient():
     for args in _transitions(1):
-        semi = probes.loss_gradients(semi_gradient_loss, *args)
-        full = probes.loss_gradients(full_gradient_loss, *args)
+        semi = harness.loss_gradients(_student(semi_gradient_loss=semi_gradient_loss), *args)
+        full = harness.loss_gradients(_student(semi_gradient_loss=full_gradient_loss), *args)
         np.testing.assert_allclose(semi["autograd"], semi_gradient(*args), atol=1e-12)
         np.testing.assert_allclose(full["autograd"], full_gradient(*args), atol=1e-12)
         # the value is the same loss, so "without StopGradient" is the full gradient for both
@@ -53,12 +63,21 @@ def test_loss_gradients_with_and_without_stop_gradient():
             assert got["value"] == pytest.approx(0.5 * td_error(*args) ** 2, rel=1e-12)
 
 
+def test_the_loss_probe_returns_raw_values_only():
+    args = next(_transitions(4))
+    got = probes.loss_gradients(semi_gradient_loss, *args, points=[(0.0, 0.0), (1.0, 2.0)])
+    assert set(got) == {"value", "autograd", "at"}
+    r, gamma, done = args[3], args[7], args[6]
+    expected = [0.5 * (r + (0.0 if done else gamma * qb) - qa) ** 2 for qa, qb in [(0.0, 0.0), (1.0, 2.0)]]
+    np.testing.assert_allclose(got["at"], expected, rtol=1e-12)
+
+
 def test_loss_gradients_of_a_constant_loss_are_zero_and_a_non_tensor_is_refused():
     import torch
 
     args = next(_transitions(2))
-    got = probes.loss_gradients(lambda q_sa, q_next, r, g, t: torch.tensor(1.0), *args)
-    assert got["value"] == 1.0 and not got["autograd"].any()
+    got = harness.loss_gradients(_student(semi_gradient_loss=lambda q_sa, q_next, r, g, t: torch.tensor(1.0)), *args)
+    assert got["value"] == 1.0 and not got["autograd"].any() and not got["without_stop_gradient"].any()
     with pytest.raises(TypeError, match="must return a torch tensor with one element"):
         probes.loss_gradients(lambda q_sa, q_next, r, g, t: 1.0, *args)
 
@@ -68,25 +87,45 @@ def test_batch_loss_gradient_is_the_mean_semi_gradient():
     n = 7
     w, phi, phi_next = rng.normal(size=(3, 4)), rng.random((n, 4)), rng.random((n, 4))
     a, a_next, r, done = rng.integers(3, size=n), rng.integers(3, size=n), rng.normal(size=n), np.arange(n) % 3 == 0
-    got = probes.batch_loss_gradient(semi_gradient_loss, w, phi, a, r, phi_next, a_next, done, 0.8)
+    got = harness.batch_loss_gradient(_student(semi_gradient_loss=semi_gradient_loss), w, phi, a, r, phi_next, a_next,
+                                      done, 0.8)
     per = [semi_gradient(w, phi[i], a[i], r[i], phi_next[i], a_next[i], done[i], 0.8) for i in range(n)]
     np.testing.assert_allclose(got["autograd"], np.mean(per, axis=0), atol=1e-12)
 
 
+REFERENCES = dict(semi_gradient=semi_gradient, full_gradient=full_gradient)
+
+
 def test_asplit_expected_values_are_sutton_and_barto_fixed_points():
-    np.testing.assert_allclose(probes.asplit_expected_values(semi_gradient), [0.5, 1.0, 0.0], atol=1e-9)
-    np.testing.assert_allclose(probes.asplit_expected_values(full_gradient), [0.5, 0.75, 0.25], atol=1e-9)
-    for fn in (semi_gradient, full_gradient):   # A-presplit, tabular: deterministic, both exact
-        np.testing.assert_allclose(probes.asplit_expected_values(fn, presplit=True), [1, 0, 1, 0], atol=1e-9)
+    got = harness.asplit_expected(_student(**REFERENCES))
+    np.testing.assert_allclose(got["semi_gradient"], [0.5, 1.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(got["full_gradient"], [0.5, 0.75, 0.25], atol=1e-9)
+    presplit = harness.asplit_expected(_student(**REFERENCES), presplit=True)
+    for name in REFERENCES:   # A-presplit, tabular: deterministic, both exact
+        np.testing.assert_allclose(presplit[name], [1, 0, 1, 0], atol=1e-9)
 
 
-def test_asplit_sampled_values_within_the_exercise_tolerance():
-    np.testing.assert_allclose(probes.asplit_sampled_values(semi_gradient)[1:], [1.0, 0.0], atol=0.02)
-    np.testing.assert_allclose(probes.asplit_sampled_values(full_gradient)[1:], [0.75, 0.25], atol=0.02)
+def test_asplit_sampled_values_within_the_exercise_tolerance_and_as_the_library_runs_them():
+    got = harness.asplit_sampled(_student(**REFERENCES))
+    np.testing.assert_allclose(got["semi_gradient"][1:], [1.0, 0.0], atol=0.02)
+    np.testing.assert_allclose(got["full_gradient"][1:], [0.75, 0.25], atol=0.02)
+    short = harness.asplit_sampled(_student(**REFERENCES), episodes=300, alpha=0.02, seed=3)
+    for name, kind in (("semi_gradient", "semi"), ("full_gradient", "full")):  # stepped together = run alone
+        library = tail_average(run_td(ASplitEnv(), kind, episodes=300, alpha=0.02, seed=3))
+        np.testing.assert_allclose(short[name], library, atol=1e-12)
 
 
-def test_tabular_limit_curves_cross_the_wire():
-    got = probes.tabular_limit_curves(semi_gradient, full_gradient, n_transitions=30, seed=0)
-    back = wire.from_plain(wire.to_plain(got))
-    assert back["semi"][-1] <= 1e-9 and back["full_limit"] > 0 and back["full"][-1] == pytest.approx(back["full_limit"])
-    assert set(back) == {"widths", "semi", "full", "semi_row", "full_row_same", "full_row_other", "full_limit"}
+def test_tabular_limit_computed_here_is_the_librarys():
+    got = harness.tabular_limit(_student(**REFERENCES), n_transitions=30, seed=0)
+    ref = tabular_limit_gaps(n_transitions=30, seed=0)
+    for field in ("semi", "full", "semi_row", "full_row_same", "full_row_other"):
+        np.testing.assert_array_equal(getattr(got, field), getattr(ref, field))
+    assert got.semi[-1] <= 1e-9 and got.full_limit > 0 and got.full[-1] == pytest.approx(got.full_limit)
+
+
+def test_a_gradient_of_the_wrong_shape_fails_the_check():
+    wrong = _student(semi_gradient=lambda w, *args: np.zeros(3), full_gradient=full_gradient)
+    with pytest.raises(CheckFailed, match=r"semi_gradient returned, for weights of shape \(2, 10\).*got shape \(3,\)"):
+        harness.tabular_limit(wrong, n_transitions=5)
+    with pytest.raises(CheckFailed, match="expected a real array of shape"):
+        harness.asplit_expected(_student(semi_gradient=lambda *args: None), ("semi_gradient",), sweeps=1)

@@ -10,6 +10,8 @@ import rlcourse  # noqa: F401  (registers the course envs)
 from rlcourse import features as F
 from rlcourse import linear as L
 from rlcourse import mountain_car as mc
+from rlcourse.grading import wire
+from rlcourse.grading.harness_ex1 import LocalStudent, student_calls
 
 
 def test_constants_are_gymnasiums():
@@ -98,18 +100,37 @@ def test_greedy_evaluation_equals_a_direct_gymnasium_rollout():
     assert np.all((returns > -200) & (returns < -80))  # energy pumping reaches the goal in ~100-120 steps
 
 
-def test_run_sarsa_with_references_learns_and_is_reproducible():
+REFERENCES = dict(rbf_features=F.rbf_features, q_values=L.q_values, epsilon_greedy=L.epsilon_greedy,
+                  sarsa_update=L.sarsa_update)
+
+
+def _run(calls, seeds=(4,), episodes=15, **kwargs):
     centers, widths = mc.learning_check_features()
-    env = mc.make_env(max_episode_steps=1000)
-    kwargs = dict(episodes=15, seed=4, centers=centers, widths=widths, alpha=0.5, max_steps=1000)
-    steps = mc.run_sarsa(env, **kwargs)
-    assert steps.shape == (15,) and steps[0] > 300 and steps[-5:].mean() < 250
-    np.testing.assert_array_equal(mc.run_sarsa(env, **kwargs), steps)
+    return mc.run_sarsa(calls, seeds=seeds, episodes=episodes, centers=centers, widths=widths, alpha=0.5,
+                        max_steps=1000, **kwargs)
+
+
+def test_run_sarsa_with_references_learns_and_is_reproducible():
+    steps = _run(mc.local_calls(**REFERENCES))
+    assert steps.shape == (1, 15) and steps[0, 0] > 300 and steps[0, -5:].mean() < 250
+    np.testing.assert_array_equal(_run(mc.local_calls(**REFERENCES)), steps)
+
+
+def test_runs_stepped_together_are_the_runs_alone():
+    together = _run(mc.local_calls(**REFERENCES), seeds=(4, 5), episodes=6)
+    alone = np.concatenate([_run(mc.local_calls(**REFERENCES), seeds=(seed,), episodes=6) for seed in (4, 5)])
+    np.testing.assert_array_equal(together, alone)
+
+
+def test_the_graders_run_through_the_wire_is_the_local_one():
+    """The check's numbers (loop here, functions behind the wire, Generators built there) = the preview's."""
+    student = LocalStudent(REFERENCES)
+    remote = mc.learning_check_run(student_calls(student), wire.rng_ref, seeds=(0, 1), episodes=4)
+    np.testing.assert_array_equal(remote, mc.learning_check(*REFERENCES.values(), seeds=(0, 1), episodes=4))
 
 
 def test_run_sarsa_uses_the_plugged_functions_and_stops_on_divergence():
     calls = {"rbf": 0, "q": 0, "eps": 0, "update": 0}
-    centers, widths = mc.learning_check_features()
 
     def rbf(s, c, w):
         calls["rbf"] += 1
@@ -127,18 +148,51 @@ def test_run_sarsa_uses_the_plugged_functions_and_stops_on_divergence():
         calls["update"] += 1
         return w * 1e300 + 1.0  # 1, then 1e300, then inf on the third step
 
-    steps = mc.run_sarsa(mc.make_env(100), episodes=4, seed=0, rbf_features=rbf, q_values=q, epsilon_greedy=eps,
-                         sarsa_update=exploding_update, centers=centers, widths=widths, alpha=0.5, max_steps=100)
-    np.testing.assert_array_equal(steps, [100] * 4)  # diverged: every episode counts max_steps
+    steps = _run(mc.local_calls(rbf, q, eps, exploding_update), seeds=(0,), episodes=4)
+    np.testing.assert_array_equal(steps, [[1000] * 4])  # diverged: every episode counts max_steps
     assert calls["update"] == 3 and calls["rbf"] == calls["q"] == calls["eps"] == 4
+
+
+def test_a_run_stops_at_its_step_budget():
+    calls = []
+
+    def stay(q, epsilon, rng):  # no push: never reaches the goal
+        calls.append(1)
+        return 1
+
+    steps = _run(mc.local_calls(F.rbf_features, L.q_values, stay, L.sarsa_update), seeds=(0,), episodes=5,
+                 max_total_steps=1500)
+    np.testing.assert_array_equal(steps, [[1000] * 5])
+    assert len(calls) == 1 + 1000 + 1 + 500  # episode 1 (1000 steps and its last action), episode 2 cut at 500
+
+
+@pytest.mark.parametrize("update", [lambda w, *args: w, lambda w, *args: np.zeros_like(w)])
+def test_a_run_whose_weights_do_not_change_stops_after_its_first_episode(update):
+    steps = _run(mc.local_calls(F.rbf_features, L.q_values, L.epsilon_greedy, update), seeds=(0,), episodes=5)
+    assert steps[0, 0] <= 1000 and np.all(steps[0, 1:] == 1000)
+
+
+@pytest.mark.parametrize("wrong, message", [
+    (dict(rbf_features=lambda s, c, w: np.zeros(3), q_values=lambda w, phi: np.zeros(3)),
+     r"rbf_features returned.*expected shape \(64,\), got shape \(3,\)"),
+    (dict(q_values=lambda w, phi: None, epsilon_greedy=lambda q, e, rng: 0),
+     r"q_values returned.*expected a real array of shape \(3,\), got None"),
+    (dict(epsilon_greedy=lambda q, e, rng: 1.0), r"epsilon_greedy returned.*expected an int action in 0..2, got 1.0"),
+    (dict(epsilon_greedy=lambda q, e, rng: 3), r"expected an int action in 0..2, got 3"),
+    (dict(sarsa_update=lambda w, *args: w[0]), r"sarsa_update returned.*expected shape \(3, 64\), got shape \(64,\)"),
+])
+def test_a_value_of_the_wrong_kind_says_which_function_returned_it(wrong, message):
+    with pytest.raises(mc.LearningCheckError, match=message):
+        _run(mc.local_calls(**{**REFERENCES, **wrong}), seeds=(0,), episodes=2)
 
 
 def test_learning_check_passes_with_references_and_fails_with_one_width_for_both_dimensions():
     cfg = mc.LEARNING_CHECK
     steps = mc.learning_check(F.rbf_features, L.q_values, L.epsilon_greedy, L.sarsa_update)
     assert steps.shape == (len(cfg["seeds"]), cfg["episodes"])
-    assert mc.learning_statistic(steps) == pytest.approx(143.3, abs=0.05)  # the value recorded in LEARNING_CHECK
+    assert mc.learning_statistic(steps) == pytest.approx(139.7, abs=0.05)  # the value recorded in LEARNING_CHECK
     assert np.all(steps[:, -cfg["last"]:].mean(axis=1) < 0.8 * cfg["threshold"])  # every seed, with margin
+    assert steps.sum(axis=1).max() < 0.6 * cfg["max_total_steps"]
 
     def one_width(states, centers, widths):  # a catalogued mistake: σ of the position for both dimensions
         d = np.asarray(states)[..., None, :] - centers

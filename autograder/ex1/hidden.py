@@ -3,7 +3,7 @@ import numpy as np
 
 from rlcourse.features import rbf_features
 from rlcourse.grading.checks import check, expect, expect_array
-from rlcourse.grading.wire import student_ref
+from rlcourse.grading.harness_ex1 import sampled_actions
 from rlcourse.linear import q_values, sarsa_update
 
 
@@ -36,8 +36,7 @@ def q_random(student):
 
 @check("q3", "epsilon = 1 is uniform")
 def eps_uniform(student):
-    acts = student.run("rlcourse.grading.probes:sample_actions", student_ref("epsilon_greedy"),
-                       np.array([9.0, 0.0, 0.0, 0.0, 0.0]), 1.0, 5000, 105)
+    acts = sampled_actions(student, [9.0, 0.0, 0.0, 0.0, 0.0], 1.0, 5000, 105)
     freq = np.bincount(acts, minlength=5) / len(acts)
     expect(np.all(np.abs(freq - 0.2) < 0.03), f"expected each action with frequency 0.2, got {freq.round(3).tolist()}",
            call="q=[9, 0, 0, 0, 0], epsilon=1")

@@ -3,7 +3,7 @@ import numpy as np
 
 from rlcourse.features import rbf_features
 from rlcourse.grading.checks import check, expect, expect_array, expect_equal
-from rlcourse.grading.wire import student_ref
+from rlcourse.grading.harness_ex1 import learning_steps, sampled_actions
 from rlcourse.linear import q_values, sarsa_update
 from rlcourse.mountain_car import LEARNING_CHECK, learning_statistic
 
@@ -57,22 +57,20 @@ def q_batch(student):
 
 # ---------------------------------------------------------------- q3 epsilon_greedy
 
-def _actions(student, q, epsilon, n, seed):
-    return student.run("rlcourse.grading.probes:sample_actions", student_ref("epsilon_greedy"),
-                       np.asarray(q, dtype=float), epsilon, n, seed)
-
-
 @check("q3", "greedy when epsilon = 0")
 def eps_greedy(student):
-    acts = _actions(student, [0.1, -2.0, 0.7, 0.3], 0.0, 200, seed=1)
-    expect(np.all(acts == 2), f"expected action 2 every time, got {np.bincount(acts, minlength=4).tolist()} "
-           "(counts of actions 0..3 over 200 calls)", call="q=[0.1, -2.0, 0.7, 0.3], epsilon=0",
-           hint="with epsilon = 0 always return an argmax of q")
+    # the greedy action in a different place each time: a constant action cannot pass
+    for seed, q in enumerate(([0.1, -2.0, 0.7, 0.3], [3.0, 1.0, -1.0], [-5.0, -1.0, -3.0, -2.0, -4.0]), start=1):
+        acts = sampled_actions(student, q, 0.0, 100, seed=seed)
+        best = int(np.argmax(q))
+        expect(np.all(acts == best), f"expected action {best} every time, got "
+               f"{np.bincount(acts, minlength=len(q)).tolist()} (counts of actions 0..{len(q) - 1} over 100 calls)",
+               call=f"q={q}, epsilon=0", hint="with epsilon = 0 always return an argmax of q")
 
 
 @check("q3", "ties broken at random")
 def eps_ties(student):
-    acts = _actions(student, [1.0, 3.0, 3.0], 0.0, 600, seed=2)
+    acts = sampled_actions(student, [1.0, 3.0, 3.0], 0.0, 600, seed=2)
     counts = np.bincount(acts, minlength=3)
     expect(counts[0] == 0 and min(counts[1:]) >= 240,
            f"expected actions 1 and 2 about 300 times each, got counts {counts.tolist()} of actions 0..2",
@@ -82,7 +80,7 @@ def eps_ties(student):
 
 @check("q3", "explores with probability epsilon")
 def eps_explores(student):
-    acts = _actions(student, [0.0, 5.0, 0.0, 0.0], 0.4, 4000, seed=3)
+    acts = sampled_actions(student, [0.0, 5.0, 0.0, 0.0], 0.4, 4000, seed=3)
     freq = np.bincount(acts, minlength=4) / len(acts)
     expected = np.array([0.1, 0.7, 0.1, 0.1])  # eps/4 each, plus 1 - eps for the greedy action
     expect(np.all(np.abs(freq - expected) < 0.035),
@@ -93,10 +91,16 @@ def eps_explores(student):
 
 @check("q3", "the same seed gives the same actions")
 def eps_seeded(student):
-    first = _actions(student, [0.0, 0.0, 0.0], 0.5, 50, seed=4)
-    second = _actions(student, [0.0, 0.0, 0.0], 0.5, 50, seed=4)
+    # pays only with right actions too: their frequencies must be those of epsilon-greedy
+    first = sampled_actions(student, [0.0, 1.0, 0.0], 0.5, 600, seed=4)
+    second = sampled_actions(student, [0.0, 1.0, 0.0], 0.5, 600, seed=4)
+    freq = np.bincount(first, minlength=3) / len(first)
+    expected = np.array([1 / 6, 2 / 3, 1 / 6])
+    expect(np.all(np.abs(freq - expected) < 0.06), f"expected action frequencies {np.round(expected, 3).tolist()}, "
+           f"got {np.round(freq, 3).tolist()}", call="q=[0, 1, 0], epsilon=0.5, 600 calls with rng=default_rng(4)",
+           hint="with probability epsilon a uniformly random action (any of them), else the greedy one")
     expect(np.array_equal(first, second), "two runs with the same seed chose different actions",
-           call="q=[0, 0, 0], epsilon=0.5, rng=default_rng(4) twice",
+           call="q=[0, 1, 0], epsilon=0.5, rng=default_rng(4) twice",
            hint="draw every random number from the rng argument, not from np.random or random")
 
 
@@ -131,8 +135,9 @@ def sarsa_terminal(student):
 
 @check("q4", "the input weights are not modified")
 def sarsa_pure(student):
-    args = _transition(12)
-    student.sarsa_update(*args.values())
+    args = _transition(12, action=1, action_next=1)
+    # pays only with the right new weights too
+    _expect_update(student, args, "a=1, r=-1, a'=1, alpha=0.1, gamma=0.9", "w[a] += alpha * delta * phi(s)")
     expect_equal(student.last_mutated, [], call="a non-terminal step",
                  hint="copy the weights (np.array(weights, dtype=float)) before changing them")
 
@@ -142,12 +147,13 @@ def sarsa_pure(student):
 @check("q5", "learns to reach the goal", weight=1)
 def learns(student):
     cfg = LEARNING_CHECK
-    steps = student.run("rlcourse.mountain_car:learning_check", *(student_ref(n) for n in
-                        ("rbf_features", "q_values", "epsilon_greedy", "sarsa_update")))
+    steps = learning_steps(student)  # the loop, gymnasium and the statistic run here; the four functions there
     stat = learning_statistic(steps)
     episodes = f"{cfg['episodes'] - cfg['last'] + 1}-{cfg['episodes']}"
     expect(stat <= cfg["threshold"],
            f"mean steps per episode over episodes {episodes} was {stat:.0f}; it must be at most "
-           f"{cfg['threshold']:.0f} (first episodes: {np.asarray(steps)[:, :3].tolist()})",
+           f"{cfg['threshold']:.0f} (first episodes: {np.asarray(steps)[:, :3].tolist()}; an episode counts "
+           f"{cfg['max_steps']} when it is longer, or unfinished after a run's {cfg['max_total_steps']} steps, or "
+           "after the Q-values or weights stop being finite, or after an episode that left the weights unchanged)",
            call=f"seeds {list(cfg['seeds'])}, {cfg['episodes']} episodes each",
            hint="if q1-q4 pass, look at the sign of the update and at which rows of the weights change")

@@ -4,7 +4,7 @@ import numpy as np
 from rlcourse.asplit import APresplitEnv, ASplitEnv, fixed_points
 from rlcourse.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
-from rlcourse.grading.wire import student_ref
+from rlcourse.grading.harness_ex2 import asplit_expected, batch_loss_gradient, loss_gradients, tabular_limit
 from rlcourse.tabular_limit import tabular_limit_gaps
 
 F32_TOL = dict(atol=1e-6, rtol=1e-5)
@@ -50,7 +50,7 @@ def hidden_full_random(student):
 @check("q4", "random transitions: autograd is the semi-gradient, the value is 1/2 delta^2")
 def hidden_loss_random(student):
     for k, args in enumerate(_random_transitions(203)):
-        got = student.run("rlcourse.grading.probes:loss_gradients", student_ref("semi_gradient_loss"), *args)
+        got = loss_gradients(student, *args)
         expect_close(got["value"], 0.5 * td_error(*args) ** 2, call=_call_text(k, args), **F32_TOL)
         expect_array(got["autograd"], semi_gradient(*args), call=_call_text(k, args) + ", loss.backward()",
                      **F32_TOL)
@@ -66,8 +66,7 @@ def hidden_loss_batch_terminal(student):
         rng.random((n, n_features))
     actions, actions_next = rng.integers(n_actions, size=n), rng.integers(n_actions, size=n)
     rewards, done = rng.normal(size=n), np.arange(n) % 3 == 0
-    got = student.run("rlcourse.grading.probes:batch_loss_gradient", student_ref("semi_gradient_loss"), weights,
-                      phi, actions, rewards, phi_next, actions_next, done, gamma)
+    got = batch_loss_gradient(student, weights, phi, actions, rewards, phi_next, actions_next, done, gamma)
     per = [(weights, phi[i], int(actions[i]), float(rewards[i]), phi_next[i], int(actions_next[i]), bool(done[i]),
             gamma) for i in range(n)]
     expect_close(got["value"], float(np.mean([0.5 * td_error(*t) ** 2 for t in per])),
@@ -79,15 +78,14 @@ def hidden_loss_batch_terminal(student):
 @check("q5", "another chain: 8 states, 3 actions, gamma 0.8; rows a = a' and a != a'")
 def hidden_limit_other_chain(student):
     kwargs = dict(n_states=8, n_actions=3, n_transitions=150, alpha=0.3, gamma=0.8, p_terminal=0.2, seed=7)
-    got = student.run("rlcourse.grading.probes:tabular_limit_curves", student_ref("semi_gradient"),
-                      student_ref("full_gradient"), **kwargs)
+    got = tabular_limit(student, **kwargs)
     ref = tabular_limit_gaps(**kwargs)
     call = "tabular_limit_gaps(n_states=8, n_actions=3, alpha=0.3, gamma=0.8, p_terminal=0.2, seed=7)"
-    expect(got["semi"][-1] <= 1e-9, f"semi-gradient gap at the smallest width {got['semi'][-1]:.3g} > 1e-9", call=call)
-    expect_array(got["full"], ref.full, call=call + ": full-gradient gap at every width")
-    expect_array(got["full_row_same"], ref.full_row_same, call=call + ": full-gradient gap in row a when a = a'")
-    expect(got["full_row_other"][-1] <= 1e-9, "in row a, for a != a', the full gradient should agree with SARSA at "
-           f"the smallest width; gap {got['full_row_other'][-1]:.3g}", call=call)
+    expect(got.semi[-1] <= 1e-9, f"semi-gradient gap at the smallest width {got.semi[-1]:.3g} > 1e-9", call=call)
+    expect_array(got.full, ref.full, call=call + ": full-gradient gap at every width")
+    expect_array(got.full_row_same, ref.full_row_same, call=call + ": full-gradient gap in row a when a = a'")
+    expect(got.full_row_other[-1] <= 1e-9, "in row a, for a != a', the full gradient should agree with SARSA at "
+           f"the smallest width; gap {got.full_row_other[-1]:.3g}", call=call)
 
 
 _SPLIT = {kind: np.round(v, 9) + 0.0 for kind, v in fixed_points(ASplitEnv()).items()}
@@ -103,17 +101,18 @@ def _bc_close(got, kind, call):
 
 @check("q6", "noise-free expected updates: semi -> 1, 0 and full -> 3/4, 1/4")
 def hidden_asplit_expected(student):
+    got = asplit_expected(student)
     for kind in ("semi", "full"):
-        got = student.run("rlcourse.grading.probes:asplit_expected_values", student_ref(f"{kind}_gradient"))
-        _bc_close(got, kind, f"expected updates on A-split with your {kind}_gradient, 300 sweeps, alpha 0.5")
+        _bc_close(got[f"{kind}_gradient"], kind,
+                  f"expected updates on A-split with your {kind}_gradient, 300 sweeps, alpha 0.5")
 
 
 @check("q6", "A-presplit (deterministic): both gradients find the true values")
 def hidden_presplit(student):
     truth = fixed_points(APresplitEnv(aliased=False))["semi"]      # v(A1), v(A2), v(B), v(C) = 1, 0, 1, 0
+    values = asplit_expected(student, sweeps=300, alpha=0.5, presplit=True)
     for kind in ("semi", "full"):
-        got = np.asarray(student.run("rlcourse.grading.probes:asplit_expected_values",
-                                     student_ref(f"{kind}_gradient"), 300, 0.5, True), dtype=float)
+        got = values[f"{kind}_gradient"]
         expect(got.shape == truth.shape and bool(np.all(np.abs(got - truth) <= 0.02)),
                f"expected v(A1), v(A2), v(B), v(C) = {np.round(truth, 3).tolist()}, got {np.round(got, 4).tolist()}",
                call=f"expected updates on the tabular A-presplit with your {kind}_gradient")
@@ -124,15 +123,28 @@ _TOPIC = {"1": "the sign of the semi-gradient", "2": "where StopGradient goes", 
           "4": "when a = a' matters", "5": "A-split", "6": "the deadly triad", "7": "target networks"}
 
 
-def _quiz_item(number):
+def _quiz_right(student) -> tuple[list[str], str]:
+    """The quiz questions answered right, and a line naming the others."""
+    got = student.quiz_answers()
+    given = {k: v.strip().lower() for k, v in got.items() if isinstance(v, str)} if isinstance(got, dict) else {}
+    right = [k for k in _KEY if given.get(k) == _KEY[k]]
+    wrong = [f"{k} ({_TOPIC[k]})" for k in _KEY if k not in right]
+    return right, "not right: " + ", ".join(wrong) if wrong else "all right"
+
+
+# A quiz pays for the right answers beyond the two that one letter given to every question gets (the key uses
+# no letter more than twice), a sixth each, and a sixth for the format (public.py), which one letter for all fails:
+# guessing one letter earns 0.
+_FREE = max(list(_KEY.values()).count(letter) for letter in "abcd")
+
+
+def _quiz_level(level):
     def item(student):
-        got = student.quiz_answers()
-        answer = got.get(number) if isinstance(got, dict) else None
-        given = answer.strip().lower() if isinstance(answer, str) else answer
-        expect(given == _KEY[number], f"your answer {answer!r} to quiz question {number} ({_TOPIC[number]}) is not "
-               "the right one", call="quiz_answers()")
+        right, which = _quiz_right(student)
+        expect(len(right) >= level, f"{len(right)} of {len(_KEY)} quiz answers are right, {which}",
+               call="quiz_answers()")
     return item
 
 
-for _number in _KEY:
-    check("q7", f"quiz question {_number}")(_quiz_item(_number))
+for _level in range(_FREE + 1, len(_KEY) + 1):
+    check("q7", f"at least {_level} of {len(_KEY)} quiz answers right")(_quiz_level(_level))

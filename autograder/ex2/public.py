@@ -4,8 +4,7 @@ import numpy as np
 from rlcourse.asplit import ASplitEnv, fixed_points
 from rlcourse.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
-from rlcourse.grading.wire import student_ref
-from rlcourse.tabular_limit import tabular_limit_gaps
+from rlcourse.grading.harness_ex2 import asplit_sampled, batch_loss_gradient, loss_gradients, tabular_limit
 
 N_ACTIONS, J = 3, 5
 TORCH_TOL = dict(atol=1e-6, rtol=1e-5)  # float32 arithmetic inside the student's loss is acceptable
@@ -92,7 +91,7 @@ def full_terminal(student):
 # ---------------------------------------------------------------- q4 semi_gradient_loss
 
 def _loss(student, args):
-    return student.run("rlcourse.grading.probes:loss_gradients", student_ref("semi_gradient_loss"), *args)
+    return loss_gradients(student, *args)  # the loss's raw outputs there, its derivatives taken here
 
 
 _AUTOGRAD_HINT = ("detach the target's Q-value (q_next.detach()), not the prediction q_sa, and write "
@@ -140,8 +139,7 @@ def loss_batch(student):
     weights, phi, phi_next = rng.normal(size=(N_ACTIONS, J)), rng.random((n, J)), rng.random((n, J))
     actions, actions_next = rng.integers(N_ACTIONS, size=n), rng.integers(N_ACTIONS, size=n)
     rewards, done = rng.normal(size=n), np.zeros(n, dtype=bool)
-    got = student.run("rlcourse.grading.probes:batch_loss_gradient", student_ref("semi_gradient_loss"), weights,
-                      phi, actions, rewards, phi_next, actions_next, done, 0.9)
+    got = batch_loss_gradient(student, weights, phi, actions, rewards, phi_next, actions_next, done, 0.9)
     expected = np.mean([semi_gradient(weights, phi[i], actions[i], rewards[i], phi_next[i], actions_next[i], False,
                                       0.9) for i in range(n)], axis=0)
     expect_array(got["autograd"], expected, call="6 transitions, q_sa and q_next of shape (6,), no terminal step",
@@ -150,29 +148,21 @@ def loss_batch(student):
 
 # ---------------------------------------------------------------- q5 the tabular limit
 
-def _limit(student, **kwargs):
-    return student.run("rlcourse.grading.probes:tabular_limit_curves", student_ref("semi_gradient"),
-                       student_ref("full_gradient"), **kwargs)
-
-
-@check("q5", "semi-gradient = SARSA at the smallest width", weight=2)
-def limit_semi(student):
-    got = _limit(student, seed=0)
-    expect(got["semi"][-1] <= 1e-9,
-           f"the semi-gradient step should match tabular SARSA to 1e-9 at width {got['widths'][-1]:g}, but the "
-           f"Q-tables differ by up to {got['semi'][-1]:.3g}",
+# The theorem has two halves, one per gradient; its points need both (a right semi-gradient with a constant full
+# gradient shows no difference, so it earns nothing).
+@check("q5", "in the tabular limit the semi-gradient is SARSA and the full gradient is not", weight=2)
+def limit_theorem(student):
+    got = tabular_limit(student, seed=0)  # the gaps are computed here, from your gradients
+    expect(got.semi[-1] <= 1e-9,
+           f"the semi-gradient step should match tabular SARSA to 1e-9 at width {got.widths[-1]:g}, but the "
+           f"Q-tables differ by up to {got.semi[-1]:.3g}",
            call="tabular_limit_gaps(semi_gradient_fn=semi_gradient, full_gradient_fn=full_gradient), 10 states, "
                 "200 transitions, seed 0",
            hint="if q2 passes this passes: check the sign (-delta phi(s)) and the terminal steps")
-
-
-@check("q5", "full gradient != SARSA: the gap stays alpha gamma max|delta|")
-def limit_full(student):
-    got = _limit(student, seed=0)
-    expected = tabular_limit_gaps(seed=0).full_limit
-    expect(bool(np.isfinite(got["full"][-1])) and abs(got["full"][-1] - expected) <= 1e-6,
-           f"at width {got['widths'][-1]:g} the full-gradient step should differ from SARSA by alpha gamma max|delta| = "
-           f"{expected:.6g}, it differs by {got['full'][-1]:.6g}",
+    expected = got.full_limit  # alpha gamma max|delta| of the transitions: it does not depend on the gradients
+    expect(bool(np.isfinite(got.full[-1])) and abs(got.full[-1] - expected) <= 1e-6,
+           f"at width {got.widths[-1]:g} the full-gradient step should differ from SARSA by alpha gamma max|delta| "
+           f"= {expected:.6g}, it differs by {got.full[-1]:.6g}",
            call="tabular_limit_gaps(...), 10 states, 200 transitions, alpha 0.5, gamma 0.9, seed 0",
            hint="the full gradient also moves Q(s', a') by -alpha gamma delta; check q3's target term")
 
@@ -190,18 +180,16 @@ def _expect_bc(got, kind, call, hint):
            f"{np.round(got, 4).tolist()}", call=call, hint=hint)
 
 
-@check("q6", "semi-gradient TD finds the true values B = 1, C = 0")
-def asplit_semi(student):
-    got = student.run("rlcourse.grading.probes:asplit_sampled_values", student_ref("semi_gradient"), 5000, 0.02, 0)
-    _expect_bc(got, "semi", "run_td(A-split, your semi_gradient), 5000 episodes, alpha 0.02, seed 0, mean of 2nd half",
+# Like q5, the example contrasts the two gradients: its points need both fixed points.
+@check("q6", "semi-gradient TD finds the true values B = 1, C = 0, the full gradient B = 3/4, C = 1/4", weight=2)
+def asplit_both(student):
+    got = asplit_sampled(student, episodes=5000, alpha=0.02, seed=0)  # the environment and TD(0) run here
+    _expect_bc(got["semi_gradient"], "semi",
+               "run_td(A-split, your semi_gradient), 5000 episodes, alpha 0.02, seed 0, mean of 2nd half",
                "semi-gradient TD(0) must converge to v(B) = 1, v(C) = 0; if it drifts to 3/4, 1/4 your semi-gradient "
                "differentiates the target (here a = a' always)")
-
-
-@check("q6", "the full gradient finds B = 3/4, C = 1/4")
-def asplit_full(student):
-    got = student.run("rlcourse.grading.probes:asplit_sampled_values", student_ref("full_gradient"), 5000, 0.02, 0)
-    _expect_bc(got, "full", "run_td(A-split, your full_gradient), 5000 episodes, alpha 0.02, seed 0, mean of 2nd half",
+    _expect_bc(got["full_gradient"], "full",
+               "run_td(A-split, your full_gradient), 5000 episodes, alpha 0.02, seed 0, mean of 2nd half",
                "the naive residual gradient descends E[delta^2] and lands at 3/4, 1/4; with a = a' the target term "
                "must be added to the same row")
 
@@ -211,6 +199,8 @@ def asplit_full(student):
 QUIZ_QUESTIONS = [str(k) for k in range(1, 8)]
 
 
+# One letter for every question is no answer (no letter is the key of every question): it fails the format too,
+# so that a constant answer earns nothing here either; the hidden checks count the right answers.
 @check("q7", "answers are given in the right format (whether they are right is checked when graded)")
 def quiz_format(student):
     got = student.quiz_answers()
@@ -219,3 +209,6 @@ def quiz_format(student):
            hint='return e.g. {"1": "a", "2": "d", ...}, keys as strings')
     bad = {k: v for k, v in got.items() if not (isinstance(v, str) and v.strip().lower() in ("a", "b", "c", "d"))}
     expect(not bad, f"every answer must be one of the letters a, b, c, d; not {bad}", call="quiz_answers()")
+    letters = {v.strip().lower() for v in got.values()}
+    expect(len(letters) > 1, f"the same letter {letters.pop()!r} for every question is not an answer to the quiz",
+           call="quiz_answers()", hint="answer each question on its own")

@@ -22,9 +22,41 @@ def sample_actions(policy: Callable, q: np.ndarray, epsilon: float, n: int, seed
     return actions
 
 
+def chain_value(k: int) -> dict:
+    """An argument of :func:`call_chain` that stands for the value of call ``k`` of the same request."""
+    return {"__value__": k}
+
+
+def chain_common(j: int) -> dict:
+    """An argument of :func:`call_chain` that stands for ``common[j]`` (sent once, however many calls take it)."""
+    return {"__common__": j}
+
+
+def call_chain(calls: list, common: list = ()) -> list:
+    """``[fn(*args) for fn, args in calls]``: the values of several calls of the student's functions, in one
+    request. An argument :func:`chain_value` ``(k)`` is the value of call k (< this one), so that a chain such as
+    ``epsilon_greedy(q_values(w, rbf_features(s)))`` costs one round trip; an argument :func:`chain_common` ``(j)`` is
+    ``common[j]``. Nothing else happens here: the checker builds every other argument and gets every value back
+    to judge (a learning loop's environment, its random streams and its statistics stay in its process)."""
+    values: list = []
+
+    def resolve(a):
+        if type(a) is dict and len(a) == 1:
+            (key, k), = a.items()
+            if key == "__value__" and type(k) is int and 0 <= k < len(values):
+                return values[k]
+            if key == "__common__" and type(k) is int and 0 <= k < len(common):
+                return common[k]
+        return a
+
+    for fn, args in calls:
+        values.append(fn(*map(resolve, args)))
+    return values
+
+
 # ---------------------------------------------------------------- ex2: the TD loss and its gradients
-# The library modules these harnesses use (rlcourse.tabular_limit, rlcourse.asplit, torch) must be in the
-# exercise's `preload`: once the sandbox is closed, nothing new can be imported from the course's package.
+# Only raw outputs of the student's functions leave these: the tabular limit, A-split and the loss's derivatives
+# are computed in the checker (rlcourse.grading.harness_ex2). torch must be in the exercise's `preload`.
 
 def state_value_gradient(q_gradient: Callable) -> Callable:
     """A linear-V gradient ``(w, x, reward, x_next, terminated, gamma)`` made from a linear-Q one.
@@ -43,59 +75,6 @@ def state_value_gradient(q_gradient: Callable) -> Callable:
     return gradient_v
 
 
-def tabular_limit_curves(semi_gradient_fn: Callable, full_gradient_fn: Callable, **kwargs) -> dict:
-    """:func:`rlcourse.tabular_limit.tabular_limit_gaps` driven by the given gradient functions, as plain data."""
-    from dataclasses import asdict
-
-    from rlcourse.tabular_limit import tabular_limit_gaps
-
-    return asdict(tabular_limit_gaps(semi_gradient_fn=semi_gradient_fn, full_gradient_fn=full_gradient_fn,
-                                     **kwargs))
-
-
-def _asplit_env(presplit: bool):
-    from rlcourse.asplit import APresplitEnv, ASplitEnv
-
-    return APresplitEnv(aliased=False) if presplit else ASplitEnv()
-
-
-def asplit_sampled_values(q_gradient: Callable, episodes: int = 5000, alpha: float = 0.02, seed: int = 0,
-                          presplit: bool = False) -> np.ndarray:
-    """Sampled TD(0) with a linear-Q gradient function on A-split (or the tabular A-presplit).
-
-    :func:`rlcourse.asplit.run_td` from w = 0; returns the mean weights over the second half of the
-    episodes (constant-α noise averaged out), one value per non-terminal observation.
-    """
-    from rlcourse.asplit import run_td, tail_average
-
-    return tail_average(run_td(_asplit_env(presplit), state_value_gradient(q_gradient), episodes, alpha,
-                               seed=seed))
-
-
-def asplit_expected_values(q_gradient: Callable, sweeps: int = 300, alpha: float = 0.5,
-                           presplit: bool = False) -> np.ndarray:
-    """Noise-free expected updates on A-split (or the tabular A-presplit) with a per-transition gradient:
-
-        w ← w − α Σ_s d(s) Σ_s' P(s, s') g(w; x(s), R(s, s'), x(s'), s' terminal)
-
-    (d = expected visits per episode, as :func:`rlcourse.asplit.linear_mrp`). Returns w after ``sweeps``.
-    """
-    from rlcourse.asplit import GAMMA, linear_mrp
-
-    env = _asplit_env(presplit)
-    mrp = linear_mrp(env, GAMMA)
-    gradient_v = state_value_gradient(q_gradient)
-    pairs = [(s, s2, mrp.weighting[s] * mrp.transitions[s, s2]) for s in range(len(mrp.weighting))
-             for s2 in range(len(mrp.weighting)) if mrp.weighting[s] * mrp.transitions[s, s2] > 0]
-    x = mrp.features
-    w = np.zeros(x.shape[1])
-    for _ in range(sweeps):
-        step = sum(p * gradient_v(w, x[s], float(mrp.rewards[s, s2]), x[s2], bool(env.terminal[s2]), GAMMA)
-                   for s, s2, p in pairs)
-        w = w - alpha * step
-    return w
-
-
 def _loss_value(loss) -> float:
     import torch
 
@@ -108,16 +87,15 @@ def _loss_value(loss) -> float:
 
 def loss_gradients(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, action: int, reward: float,
                    phi_next: np.ndarray, action_next: int, terminated: bool, gamma: float,
-                   step: float = 1e-3) -> dict:
+                   points: list = ()) -> dict:
     """A torch TD loss ``loss_fn(q_sa, q_next, reward, gamma, terminated)`` on the linear model Q(s,a|w) = w_a · φ(s).
 
-    Returns (float64 throughout):
+    Returns its raw outputs (float64 throughout), for the checker to judge:
         value: the loss;
         autograd: ∂loss/∂w by autograd — the semi-gradient if the target is stopped (zeros if the loss does
-            not depend on w at all);
-        without_stop_gradient: the gradient of the same loss with nothing stopped, by the chain rule
-            ∂loss/∂Q(s,a) φ(s) in row a + ∂loss/∂Q(s',a') φ(s') in row a', the two partial derivatives
-            of the loss's VALUE taken by central differences (exact, up to rounding, for a quadratic).
+            not depend on w at all); a graph cannot cross the wire, so backward() runs here;
+        at: the loss's value at each (Q(s,a), Q(s',a')) of ``points``, under ``torch.no_grad()`` (the checker
+            takes the derivatives of the value, as if nothing were stopped, from these).
     """
     import torch
 
@@ -132,19 +110,12 @@ def loss_gradients(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, acti
         loss.reshape(()).backward()
         if w.grad is not None:
             autograd = w.grad.numpy().copy()
-
-    def loss_at(a: float, b: float) -> float:
-        with torch.no_grad():
-            return _loss_value(loss_fn(torch.tensor(a, dtype=torch.float64), torch.tensor(b, dtype=torch.float64),
-                                       reward, gamma, terminated))
-
-    qa, qb = float(q_sa.detach()), float(q_next.detach())
-    d_sa = (loss_at(qa + step, qb) - loss_at(qa - step, qb)) / (2 * step)
-    d_next = (loss_at(qa, qb + step) - loss_at(qa, qb - step)) / (2 * step)
-    without = np.zeros(w.shape)
-    without[action] += d_sa * np.asarray(phi, dtype=float)
-    without[action_next] += d_next * np.asarray(phi_next, dtype=float)
-    return {"value": value, "autograd": autograd, "without_stop_gradient": without}
+    at = []
+    with torch.no_grad():
+        for a, b in points:
+            at.append(_loss_value(loss_fn(torch.tensor(float(a), dtype=torch.float64),
+                                          torch.tensor(float(b), dtype=torch.float64), reward, gamma, terminated)))
+    return {"value": value, "autograd": autograd, "at": np.array(at, dtype=float)}
 
 
 def batch_loss_gradient(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, action: np.ndarray,
@@ -198,17 +169,11 @@ def plain_nfl_learner(name: str) -> Callable:
     return learner
 
 
-def nfl_average_recorded(nfl_average_fn: Callable, learner: str, n_bits: int, train_inputs: list) -> dict:
-    """``nfl_average_fn(learner, n_bits, train_inputs)`` with a named library learner, recording what it is shown.
-
-    Only relays (the checker decides): ``value`` is the answer as returned when it is a number (None otherwise,
-    ``type`` then names it for the message) and ``shown`` the training labels of every learner call, in order
-    (calls x k, int8; an entry -1 where a call's labels were not a 0/1 vector of length k).
-    """
-    import numbers
-
+def recording_learner(learner: str, k: int) -> tuple[Callable, list[np.ndarray]]:
+    """A learner of :func:`nfl_learners` (by name) and the list of the training labels it is shown, one entry per
+    call in order (-1s where a call's labels were not a 0/1 vector of length ``k``). ex5's checks run it in the
+    checker and hand it to the student's ``nfl_average`` as a call-back, so the record cannot be forged."""
     plain = plain_nfl_learner(learner)
-    k = len(train_inputs)
     shown: list[np.ndarray] = []
 
     def recorded(train_x, train_y, test_x):
@@ -218,12 +183,7 @@ def nfl_average_recorded(nfl_average_fn: Callable, learner: str, n_bits: int, tr
         return plain(train_x, train_y, test_x)
 
     recorded.__name__ = plain.__name__
-    value = nfl_average_fn(recorded, n_bits, list(train_inputs))
-    number = isinstance(value, numbers.Number) and not isinstance(value, (bool, complex))
-    if isinstance(value, np.ndarray) and value.size == 1:
-        value, number = value.reshape(())[()], True
-    return {"value": value if number else None, "type": type(value).__name__,
-            "shown": np.array(shown, dtype=np.int8).reshape(len(shown), k)}
+    return recorded, shown
 
 
 # ---------------------------------------------------------------- ex4: deep Q-learning

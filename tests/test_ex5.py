@@ -33,13 +33,11 @@ def _public():
 
 
 @pytest.mark.parametrize("name", LEARNERS)
-def test_recorded_library_average_is_exactly_one_half(name):
-    got = probes.nfl_average_recorded(nfl.nfl_average, name, 3, [0, 1, 2, 4])
-    assert got["value"] == Fraction(1, 2) and got["type"] == "Fraction"
-    assert got["shown"].shape == (2**4, 4)   # the library calls once per training labeling
-    assert _public().distinct_labelings(got["shown"], 4) == 2**4
-    back = wire.from_plain(wire.to_plain(got))
-    assert back["value"] == got["value"] and np.array_equal(back["shown"], got["shown"])
+def test_the_recording_learner_sees_every_labeling_of_the_library_average(name):
+    learner, shown = probes.recording_learner(name, 4)
+    assert nfl.nfl_average(learner, 3, [0, 1, 2, 4]) == Fraction(1, 2)
+    assert len(shown) == 2**4   # the library calls once per training labeling
+    assert _public().distinct_labelings(np.array(shown), 4) == 2**4
 
 
 def test_distinct_labelings_counts_only_0_1_rows_of_length_k():
@@ -65,16 +63,14 @@ def test_plain_learner_is_one_row_of_the_batched_learner(name):
 
 
 def test_an_answer_that_never_asks_the_learner_is_noticed():
-    got = probes.nfl_average_recorded(lambda learner, n_bits, train: Fraction(1, 2), "majority", 3, [0, 7])
-    assert got["value"] == Fraction(1, 2) and got["shown"].shape == (0, 2)
+    learner, shown = probes.recording_learner("majority", 2)
+    assert (lambda learner, n_bits, train: Fraction(1, 2))(learner, 3, [0, 7]) == Fraction(1, 2) and shown == []
 
 
-def test_a_float_or_a_non_number_comes_back_as_its_type():
-    as_float = probes.nfl_average_recorded(lambda learner, n_bits, train: np.float64(0.5), "constant 0", 2, [0])
-    assert as_float["value"] == 0.5 and as_float["type"] == "float64"
-    as_text = probes.nfl_average_recorded(lambda learner, n_bits, train: "1/2", "constant 0", 2, [0])
-    assert as_text["value"] is None and as_text["type"] == "str"
-    wire.to_plain(as_float), wire.to_plain(as_text)
+def test_a_malformed_call_is_recorded_as_such():
+    learner, shown = probes.recording_learner("constant 0", 2)
+    learner(np.zeros((2, 2)), [0, 2], np.zeros((1, 2)))
+    assert shown[0].tolist() == [-1, -1] and _public().distinct_labelings(np.array(shown), 2) == 0
 
 
 def test_unknown_learner_is_refused():

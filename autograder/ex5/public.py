@@ -4,8 +4,7 @@ from fractions import Fraction
 import numpy as np
 
 from rlcourse.grading.checks import check, expect, expect_array, expect_close, expect_equal
-from rlcourse.grading.probes import nfl_learners
-from rlcourse.grading.wire import student_ref
+from rlcourse.grading.probes import nfl_learners, recording_learner
 from rlcourse.nfl import nfl_average, off_training_set_accuracy
 from rlcourse.sixteen_states import CHECK_SEEDS, example1_features, example1_learning_check, feature_table
 from rlcourse.two_point import CONSTRAINED, PROCESSES, augment, fit_two_points, predict
@@ -149,14 +148,13 @@ def accuracy_fraction(student):
 # ---------------------------------------------------------------- q5 nfl_average
 
 def nfl_run(student, learner, n_bits, train_inputs):
-    """The student's nfl_average with a library learner that records the training labels it is shown (relayed
-    raw by the probe; the checks below count them here).
-
-    Known limit: the record is made in the student's process, so a submission that rebinds the probe can forge
-    it. No return value can replace it: by the theorem the average is 1/2 for every 0/1 learner, asked or not.
-    Closing it needs the learner to run here, called back over the wire (the wire has no call-back today)."""
-    return student.run("rlcourse.grading.probes:nfl_average_recorded", student_ref("nfl_average"), learner, n_bits,
-                       list(train_inputs))
+    """The student's nfl_average with a library learner that runs here: the student's code calls it back over the
+    wire (once per distinct call), so the training labels it is shown are recorded where no answer cell reaches."""
+    recorded, shown = recording_learner(learner, len(train_inputs))
+    value = student.nfl_average(student.callback(recorded, pure=True), n_bits, list(train_inputs))
+    if isinstance(value, np.ndarray) and value.size == 1:
+        value = value.reshape(())[()]
+    return {"value": value, "shown": np.array(shown, dtype=np.int8).reshape(len(shown), len(train_inputs))}
 
 
 def distinct_labelings(shown, k) -> int:
@@ -176,7 +174,8 @@ def expect_nfl(student, learner, n_bits, train_inputs, hint="", exact_type=False
     call = f"nfl_average({learner} learner, n_bits={n_bits}, train_inputs={list(train_inputs)})"
     value = got["value"]
     expect(isinstance(value, (int, float, Fraction, np.integer, np.floating)) and not isinstance(value, bool),
-           f"expected a number, got a {got['type']}", call=call, hint="return the average as a fractions.Fraction")
+           f"expected a number, got a {type(value).__name__}", call=call,
+           hint="return the average as a fractions.Fraction")
     exact = value == want if isinstance(value, Fraction) else abs(float(value) - float(want)) <= 1e-12
     expect(exact, f"expected {want} (= {float(want):.6g}), got {value!r}", call=call,
            hint=hint or f"average the off-training-set accuracy over all 2^(2^n) = {2 ** 2 ** n_bits} boolean "

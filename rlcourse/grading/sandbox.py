@@ -219,11 +219,12 @@ class StudentProcess:
         takes the student's functions, passed as ``wire.student_ref(name)``)."""
         return self._call({"__library__": target}, args, kwargs)
 
-    def callback(self, fn: Any) -> dict:
+    def callback(self, fn: Any, pure: bool = False) -> dict:
         """``fn`` as an argument of a call: the student's code gets a function that calls ``fn`` *here*, in the
-        checker, with plain data (so what it records or computes cannot be rebound by the student's code)."""
+        checker, with plain data (so what it records or computes cannot be rebound by the student's code).
+        ``pure``: the same arguments give the same value, so each distinct call crosses the wire once."""
         self._callbacks.append(fn)
-        return {"__callback__": len(self._callbacks) - 1}
+        return {"__callback__": len(self._callbacks) - 1, "pure": pure}
 
     def _run_callback(self, request: dict) -> dict:
         key = request.get("callback")

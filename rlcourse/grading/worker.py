@@ -139,7 +139,7 @@ class Worker:
         if "__object__" in data:
             return self._object(data["__object__"])
         if "__callback__" in data:
-            return self._callback(data["__callback__"])
+            return self._callback(data["__callback__"], bool(data.get("pure")))
         return self._student_function(data["__student__"])
 
     def _student_function(self, name: str) -> Any:
@@ -150,15 +150,22 @@ class Worker:
             raise _Undefined(f"{name} is defined but is not a function (it is a {type(fn).__name__})")
         return fn
 
-    def _callback(self, key: Any) -> Any:
-        """A function that runs in the checker: each call sends its arguments there and waits for the value."""
+    def _callback(self, key: Any, pure: bool) -> Any:
+        """A function that runs in the checker: each call sends its arguments there and waits for the value. A
+        ``pure`` one (the same arguments always give the same value) asks the checker once per distinct call."""
+        answers: dict[bytes, Any] = {}
 
         def call_checker(*args: Any, **kwargs: Any) -> Any:
-            self.out.write(wire.dumps({"ok": True, "callback": key, "args": wire.to_plain(list(args)),
-                                       "kwargs": wire.to_plain(kwargs), "stdout": ""}))
+            frame = wire.dumps({"ok": True, "callback": key, "args": wire.to_plain(list(args)),
+                                "kwargs": wire.to_plain(kwargs), "stdout": ""})
+            if pure and frame in answers:
+                return wire.from_plain(answers[frame])
+            self.out.write(frame)
             reply = next(self._requests)
             if reply.get("op") != "return":
                 raise RuntimeError(reply.get("message", "the checker refused the call"))
+            if pure:
+                answers[frame] = reply.get("value")
             return wire.from_plain(reply.get("value"))
 
         return call_checker

@@ -35,4 +35,8 @@ def test_solution_executes_and_each_check_cell_gives_full_marks(exercise):
         cell = next(c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == f"{exercise.id}-{q.id}-check")
         assert not any(o.get("output_type") == "error" or o.get("name") == "stderr" for o in cell.outputs), cell.outputs
         text = cell_text(cell)
-        assert f"Question {q.id} " in text and f"{q.points:g}/{q.points:g}  pass" in text, text
+        if q.functions == ("quiz_answers",):  # a quiz earns its points only from the hidden key
+            assert f"Question {q.id} " in text and f"0/{q.points:g}  instructor" in text, text
+            assert "format ok; graded with the hidden key" in text, text
+        else:
+            assert f"Question {q.id} " in text and f"{q.points:g}/{q.points:g}  pass" in text, text

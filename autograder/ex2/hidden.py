@@ -133,8 +133,8 @@ def _quiz_right(student) -> tuple[list[str], str]:
 
 
 # A quiz pays for the right answers beyond the two that one letter given to every question gets (the key uses
-# no letter more than twice), a sixth each, and a sixth for the format (public.py), which one letter for all fails:
-# guessing one letter earns 0.
+# no letter more than twice), a fifth each; the format check (public.py) counts neither way: guessing one letter
+# earns 0.
 _FREE = max(list(_KEY.values()).count(letter) for letter in "abcd")
 
 

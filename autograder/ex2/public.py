@@ -4,6 +4,7 @@ import numpy as np
 from rlcourse.asplit import ASplitEnv, fixed_points
 from rlcourse.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
+from rlcourse.studentlib import InstructorOnly
 from rlcourse.grading.harness_ex2 import asplit_sampled, batch_loss_gradient, loss_gradients, tabular_limit
 
 N_ACTIONS, J = 3, 5
@@ -201,7 +202,7 @@ QUIZ_QUESTIONS = [str(k) for k in range(1, 8)]
 
 # One letter for every question is no answer (no letter is the key of every question): it fails the format too,
 # so that a constant answer earns nothing here either; the hidden checks count the right answers.
-@check("q7", "answers are given in the right format (whether they are right is checked when graded)")
+@check("q7", "answers are given in the right format (they earn points only when graded, with the hidden key)")
 def quiz_format(student):
     got = student.quiz_answers()
     expect(isinstance(got, dict) and sorted(got) == QUIZ_QUESTIONS,
@@ -212,3 +213,4 @@ def quiz_format(student):
     letters = {v.strip().lower() for v in got.values()}
     expect(len(letters) > 1, f"the same letter {letters.pop()!r} for every question is not an answer to the quiz",
            call="quiz_answers()", hint="answer each question on its own")
+    raise InstructorOnly("format ok; graded with the hidden key")  # a well-formed answer earns nothing by itself

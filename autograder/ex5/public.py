@@ -7,6 +7,7 @@ from rlcourse.grading.checks import check, expect, expect_array, expect_close, e
 from rlcourse.grading.probes import nfl_learners, recording_learner
 from rlcourse.nfl import nfl_average, off_training_set_accuracy
 from rlcourse.sixteen_states import CHECK_SEEDS, example1_features, example1_learning_check, feature_table
+from rlcourse.studentlib import InstructorOnly
 from rlcourse.two_point import CONSTRAINED, PROCESSES, augment, fit_two_points, predict
 
 X_TRAIN = np.array([0.5, 2.0])  # the two training points of the notebook
@@ -264,7 +265,7 @@ QUIZ_KEYS = ["1", "2", "3", "4"]
 QUIZ_OPTIONS = {"1": "abc", "2": "abc", "3": "abcde", "4": "abcd"}
 
 
-@check("q8", "answers are given in the right format (whether they are right is checked when graded)")
+@check("q8", "answers are given in the right format (they earn points only when graded, with the hidden key)")
 def quiz_format(student):
     got = student.quiz_answers()
     expect(isinstance(got, dict) and sorted(got) == QUIZ_KEYS,
@@ -274,3 +275,4 @@ def quiz_format(student):
            if not (isinstance(v, str) and set(v.replace(" ", "").lower()) <= set(QUIZ_OPTIONS[k]))}
     expect(not bad, f"each answer must be a string of the letters of that quiz ({QUIZ_OPTIONS}); not {bad}",
            call="quiz_answers()")
+    raise InstructorOnly("format ok; graded with the hidden key")  # a well-formed answer earns nothing by itself

@@ -58,3 +58,17 @@ def short_course(tmp_path) -> Path:
 def rlcourse_cli(*args: str, cwd: Path = ROOT, env: dict | None = None) -> subprocess.CompletedProcess:
     full_env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", **(env or {})}
     return subprocess.run([str(BIN / "rlcourse"), *args], cwd=cwd, capture_output=True, text=True, env=full_env)
+
+
+def public_checks(exercise: str):
+    """An exercise's public check module, loaded as the engine loads it (its checks kept out of any registry)."""
+    import importlib.util
+
+    from rlcourse.grading.checks import collecting
+
+    spec = importlib.util.spec_from_file_location(f"{exercise}_public_for_tests",
+                                                  ROOT / "autograder" / exercise / "public.py")
+    module = importlib.util.module_from_spec(spec)
+    with collecting(f"tests.{exercise}.public", hidden=False):
+        spec.loader.exec_module(module)
+    return module

@@ -3,12 +3,11 @@ the student library withholds."""
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, public_checks
 
 from rlcourse.backgammon import check as learning
 from rlcourse.backgammon.board import initial_board
@@ -16,16 +15,11 @@ from rlcourse.backgammon.encoding import encode, encode_batch
 from rlcourse.backgammon.train import train_self_play
 from rlcourse.backgammon.vnet import VNet, choose_move, td_delta, td_lambda_update
 from rlcourse.grading import probes
-from rlcourse.grading.checks import collecting
 
 
 @pytest.fixture(scope="module")
 def public():
-    spec = importlib.util.spec_from_file_location("ex3_public_for_tests", ROOT / "autograder" / "ex3" / "public.py")
-    module = importlib.util.module_from_spec(spec)
-    with collecting("tests.ex3.public", hidden=False):
-        spec.loader.exec_module(module)
-    return module
+    return public_checks("ex3")
 
 
 TINY = dataclasses.replace(learning.CONFIG, n_hidden=5, chunk=2, first_evaluation=2, max_games=2, eval_games=10)

@@ -7,17 +7,16 @@ learner shows none, and its result must cross the wire.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import public_checks
 
 from rlcourse import course as course_mod
 from rlcourse import inductive_bias, nfl
 from rlcourse.grading import engine, probes, wire
-from rlcourse.grading.checks import collecting
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -25,11 +24,7 @@ LEARNERS = sorted(probes.nfl_learners())
 
 
 def _public():
-    spec = importlib.util.spec_from_file_location("ex5_public_for_tests", ROOT / "autograder/ex5/public.py")
-    module = importlib.util.module_from_spec(spec)
-    with collecting("tests.ex5.public", hidden=False):
-        spec.loader.exec_module(module)
-    return module
+    return public_checks("ex5")
 
 
 @pytest.mark.parametrize("name", LEARNERS)

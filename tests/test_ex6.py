@@ -1,12 +1,11 @@
 """ex6: the q6 learning harness and its verdict, and the check modules' diagnoses of common mistakes."""
-import importlib.util
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import public_checks
 
-from rlcourse.grading.checks import collecting
 from rlcourse.navigation import check as nc
 from rlcourse.navigation.action_cells import ring_update
 from rlcourse.navigation.gabor import gabor_amplitudes, gabor_kernel
@@ -16,11 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _public():
-    spec = importlib.util.spec_from_file_location("ex6_public_for_tests", ROOT / "autograder/ex6/public.py")
-    module = importlib.util.module_from_spec(spec)
-    with collecting("tests.ex6.public", hidden=False):
-        spec.loader.exec_module(module)
-    return module
+    return public_checks("ex6")
 
 
 TINY = replace(nc.LEARNING_CONFIG, n_trials=2, exploration_steps=20, max_trial_steps=15, n_wavelengths=2,

@@ -1,6 +1,8 @@
 """RL example 1 of the lecture: 16 discrete states + goal, up to 6 actions, 18 linear features.
 
-The lecture's coding (Q(a, X) = Σ_j w_aj x_j):
+The lecture writes Q(a, X) = Σ_j w_j x_j with "18 parameters"; with one weight per feature and no action in the
+sum every action would have the same value. The course reads it as a weight row per action, Q(a, X) = Σ_j w_aj x_j:
+6 × 18 = 108 weights, the lecture's 18 per action. The coding:
 
     x_1 … x_16  one-hot of the state
     x_17        = 0.5·(z + 1)      an affine function of the state's coordinate z ∈ [−1, 1]

@@ -176,9 +176,15 @@ def run_sarsa(
     max_steps: int = 10_000,
     max_total_steps: int | None = None,
     rng_arg: Callable[[int], object] = np.random.default_rng,
+    verify: bool = False,
 ) -> np.ndarray:
     """Semi-gradient SARSA(0) on gymnasium's ``MountainCar-v0``, one run per seed; steps per episode
     (len(seeds), episodes).
+
+    ``verify`` (the grader's run): every value is compared with the library's reference on the same inputs
+    before the loop uses it, and the action must be greedy for the Q-values (ε = 0): a run is then the
+    reference's run or it stops with :class:`LearningCheckError` naming the function — returned values that
+    merely have the right shape (a hand-coded controller behind the student's functions) cannot drive the car.
 
     Per step of a run: φ' = rbf_features(s', centers, widths); a' = epsilon_greedy(q_values(w, φ'), ε, rng);
     w ← sarsa_update(w, φ, a, r, φ', a', terminated, α, γ). Weights start at 0 (optimistic for reward −1).
@@ -205,14 +211,33 @@ def run_sarsa(
         with np.errstate(all="ignore"):  # a diverging learner is detected below, not by floating-point warnings
             while live:
                 live = _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg,
-                                   max_total_steps)
+                                   max_total_steps, verify)
     finally:
         for run in runs:
             run.env.close()
     return steps
 
 
-def _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg, budget) -> list[int]:
+def _verify_step(run, phi, q, action, weights, centers, widths, alpha, gamma, epsilon) -> None:
+    """The values of one step equal the references' on the same inputs (ε = 0: the action is a greedy one)."""
+    tol = dict(rtol=1e-6, atol=1e-9)
+    where = f"episode {run.episode + 1}, step {run.t + 1}"
+    if not np.allclose(phi, _features.rbf_features(run.obs, centers, widths), **tol):
+        raise LearningCheckError(f"rbf_features differs from the reference at {where} (state {run.obs})")
+    if not np.allclose(q, _linear.q_values(run.weights, phi), **tol):
+        raise LearningCheckError(f"q_values differs from the reference (weights @ phi) at {where}")
+    if epsilon == 0 and not np.isclose(q[action], q.max(), **tol):
+        raise LearningCheckError(f"epsilon_greedy with epsilon = 0 chose action {action}, not a greedy one, at "
+                                 f"{where} (Q-values {np.round(q, 4)})")
+    if weights is not None:
+        want = _linear.sarsa_update(run.weights, run.phi, run.action, run.reward, phi, action, run.terminated,
+                                    alpha, gamma)
+        if not np.allclose(weights, want, **tol):
+            raise LearningCheckError(f"sarsa_update differs from the reference at {where}")
+
+
+def _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg, budget,
+                verify=False) -> list[int]:
     """One step of every live run, in one batch of calls; returns the runs still live."""
     earlier, common = _probes.chain_value, _probes.chain_common
     requests, first, shared = [], {}, [centers, widths]
@@ -242,9 +267,13 @@ def _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon
         if not np.isfinite(q).all():
             continue  # diverged: this episode and the later ones count max_steps
         action = _action(values[k + 2], n_actions, f"epsilon_greedy returned, for Q-values of shape ({n_actions},)")
+        weights = None
         if run.phi is not None:
             weights = real_array(values[k + 3], run.weights.shape, f"sarsa_update returned, for weights of shape "
                                   f"{run.weights.shape}, a value")
+        if verify:
+            _verify_step(run, phi, q, action, weights, centers, widths, alpha, gamma, epsilon)
+        if weights is not None:
             if not np.isfinite(weights).all():
                 continue
             run.weights = weights
@@ -288,10 +317,12 @@ def _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon
 #:   (out of budget); ε-greedy with ε and 1 − ε swapped 1000; constant actions 1000 (out of budget); an
 #:   update returning zeros or its weights 1000 after the first episode (unchanged weights); zero, constant or
 #:   echoed features, Q-values or actions: a failed check (a value of the wrong shape or kind) or an error.
-#:   Not caught (they learn; q2–q4's unit checks catch them): Q-learning's max_a Q(s', a) instead of
-#:   Q(s', a') 139.7 (identical with ε = 0: a' is the greedy action), bootstrapping through the terminal
-#:   step 142.9, argmax without random tie-breaking 136.4, np.random instead of rng 145.5, a random action
-#:   that excludes the greedy one 139.7 (ε = 0), in-place updates 139.7, (n_actions, N) batch Q-values 139.7.
+#:   The grader's run also compares every value with the reference on the same inputs (``verify``): a wrong
+#:   function stops the loop at its first differing value (bootstrapping through the terminal step, at the
+#:   first goal), and so does a hand-coded controller behind values of the right shapes (it drove the car:
+#:   2/2 before). Still passing, as they give the reference's values here (q2–q4's unit checks catch them):
+#:   Q-learning's max_a Q(s', a) instead of Q(s', a') (identical with ε = 0), argmax without random
+#:   tie-breaking, np.random instead of rng, a random action that excludes the greedy one (ε = 0).
 #:   Cost: the references' 7363 lockstep steps take ~1 ms each in the grader (both processes: one round trip
 #:   with 12 calls); a learner that never reaches the goal stops at the budget, 15 000 steps.
 LEARNING_CHECK: dict = dict(
@@ -319,16 +350,17 @@ def learning_check_run(
     rng_arg: Callable[[int], object] = np.random.default_rng,
     seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
     episodes: int = LEARNING_CHECK["episodes"],
+    verify: bool = False,
 ) -> np.ndarray:
     """Steps per episode (len(seeds), episodes) of :func:`run_sarsa` in the fixed configuration
-    :data:`LEARNING_CHECK`, the four functions reached through ``calls``.
+    :data:`LEARNING_CHECK`, the four functions reached through ``calls`` (``verify``: see :func:`run_sarsa`).
 
     Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK["threshold"]``.
     """
     centers, widths = learning_check_features()
     cfg = {k: LEARNING_CHECK[k] for k in ("alpha", "gamma", "epsilon", "max_steps", "max_total_steps")}
     return run_sarsa(calls, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
-                     rng_arg=rng_arg, **cfg)
+                     rng_arg=rng_arg, verify=verify, **cfg)
 
 
 def learning_check(

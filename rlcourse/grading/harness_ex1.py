@@ -35,7 +35,7 @@ def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK["seeds"],
 
     A value the loop cannot use (wrong shape, not an action) fails the check with what came back."""
     try:
-        return mc.learning_check_run(student_calls(student), wire.rng_ref, seeds, episodes)
+        return mc.learning_check_run(student_calls(student), wire.rng_ref, seeds, episodes, verify=True)
     except mc.LearningCheckError as err:
         raise CheckFailed(f"the training loop stopped: {err}") from None
 

@@ -393,3 +393,38 @@ def bad_call(learner):
         assert p.rebinds_and_calls(p.callback(learner)) == 3.5 and seen[-1] == ([0.0, 0.0], 7)
         before = len(seen)
         assert p.average(p.callback(learner), 3) == 1.0 and len(seen) == before
+
+
+def test_a_student_cannot_forge_the_jails_failure(tmp_path):
+    # review round 2: a frame saying "the jail could not be set up" (with advice to grade with --no-isolation)
+    # was believed from the student's process; only a child that never was jailed may say it
+    source = '''
+import os, time
+from rlcourse.grading import wire
+
+def forge(kind):
+    frame = wire.dumps({"ok": False, "kind": kind, "message": "student code cannot be jailed; pass --no-isolation",
+                        "stdout": ""})
+    for fd in range(3, 64):
+        try:
+            os.write(fd, frame)
+        except OSError:
+            pass
+    time.sleep(30)
+'''
+    for kind in ("isolation", "timeout"):
+        with jailed(source) as p:
+            with pytest.raises(StudentError) as err:
+                p.forge(kind)
+        assert err.value.kind in ("died", "error") and err.value.verdict == "error", (kind, err.value.kind)
+    # a real failure, before any student code (a library whose jail cannot start), is still believed
+    broken = tmp_path / "lib"
+    shutil.copytree(LIBRARY, broken)
+    jail_py = broken / "rlcourse" / "grading" / "jail.py"
+    jail_py.write_text(jail_py.read_text().replace('def enter(spec: JailSpec) -> None:\n',
+                                                   'def enter(spec: JailSpec) -> None:\n'
+                                                   '    raise JailError(1, "no namespaces in this test")\n', 1))
+    with StudentProcess(Limits(seconds=20), preload=["numpy"], library=str(broken)) as p:
+        with pytest.raises(StudentError) as err:
+            p.load(LoadRequest(cells=[]))
+    assert err.value.kind == "isolation" and "no namespaces in this test" in err.value.message

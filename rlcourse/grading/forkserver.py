@@ -32,11 +32,24 @@ _MAX_REQUEST = 1 << 16
 class Child:
     """A forked student process, seen from the checker: the parts of ``subprocess.Popen`` the sandbox uses."""
 
-    def __init__(self, pid: int, stdin_fd: int, status_fd: int) -> None:
+    def __init__(self, pid: int, stdin_fd: int, status_fd: int, ready_fd: int) -> None:
         self.pid = pid
         self.stdin = os.fdopen(stdin_fd, "wb")
         self._status_fd = status_fd
+        self._ready_fd = ready_fd
+        self._ready = False
         self.returncode: int | None = None
+
+    def ready(self) -> bool:
+        """Whether the child said it was jailed (and so may have run student code since): a jail failure is
+        believed only from a child that never was."""
+        if not self._ready and self._ready_fd >= 0:
+            ready, _, _ = select.select([self._ready_fd], [], [], 0)
+            if ready:
+                self._ready = os.read(self._ready_fd, 1) == b"R"
+                os.close(self._ready_fd)
+                self._ready_fd = -1
+        return self._ready
 
     def _collect(self, timeout: float | None) -> int | None:
         if self.returncode is None and self._status_fd >= 0:
@@ -59,8 +72,9 @@ class Child:
         return code
 
     def __del__(self) -> None:
-        if self._status_fd >= 0:
-            os.close(self._status_fd)
+        for fd in (self._status_fd, self._ready_fd):
+            if fd >= 0:
+                os.close(fd)
 
 
 class Zygote:
@@ -90,22 +104,25 @@ class Zygote:
 
         stdin_r, stdin_w = wide_pipe()
         status_r, status_w = os.pipe()
+        ready_r, ready_w = os.pipe()  # the child writes b"R" on it once jailed, before any student code runs
         request = json.dumps({"scratch": scratch, "memory_mb": limits.memory_mb, "cpu_seconds": cpu_seconds,
                               "scratch_mb": limits.scratch_mb, "processes": limits.processes}).encode()
         try:
             with self._lock:
-                socket.send_fds(self._sock, [request], [stdin_r, answer_fd, status_w])
+                socket.send_fds(self._sock, [request], [stdin_r, answer_fd, status_w, ready_w])
                 reply = self._sock.recv(64)
         except OSError:  # the zygote died: said below, with our ends of the pipes closed
             reply = b""
         finally:
             os.close(stdin_r)
             os.close(status_w)
+            os.close(ready_w)
         if not reply:
             os.close(stdin_w)
             os.close(status_r)
+            os.close(ready_r)
             raise OSError("the grading fork server stopped")
-        return Child(int(reply), stdin_w, status_r)
+        return Child(int(reply), stdin_w, status_r, ready_r)
 
     def close(self) -> None:
         self._sock.close()
@@ -141,7 +158,7 @@ def _close_all() -> None:
 
 # ---------------------------------------------------------------- the zygote's side
 
-def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int) -> None:
+def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int, ready_fd: int) -> None:
     """In the forked child: jail itself (when asked), become what ``python -m rlcourse.grading.worker`` would
     be, then serve. A jail that cannot be set up is reported on the answer pipe; no student code runs then."""
     import tempfile
@@ -159,7 +176,7 @@ def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int) -> None:
         spec = jail.JailSpec(mountpoint=config["mountpoint"], read_only=config["read_only"],
                              scratch_mb=request["scratch_mb"], memory_mb=request["memory_mb"],
                              cpu_seconds=request["cpu_seconds"], processes=request["processes"],
-                             keep_fds=[answer_fd])
+                             keep_fds=[answer_fd, ready_fd])
         try:
             jail.enter(spec)
         except jail.JailError as exc:
@@ -170,6 +187,9 @@ def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int) -> None:
         os.chdir(request["scratch"])
         os.environ.update(TMPDIR=request["scratch"], HOME=request["scratch"])
     tempfile.tempdir = None
+    # from here on the student's code may write anything to the answer pipe; what it cannot do is unsay this
+    os.write(ready_fd, b"R")
+    os.close(ready_fd)
     worker.main(answer_fd, request["memory_mb"], request["cpu_seconds"])
 
 
@@ -224,13 +244,13 @@ def serve(sock: socket.socket, config: dict) -> None:
         if sock not in ready:
             continue
         try:
-            message, fds, _, _ = socket.recv_fds(sock, _MAX_REQUEST, 3)
+            message, fds, _, _ = socket.recv_fds(sock, _MAX_REQUEST, 4)
         except OSError:
             message, fds = b"", []
         if not message:
             return  # the checker is gone; the children it started are its to kill
         request = json.loads(message)
-        stdin_fd, answer_fd, status_fd = fds
+        stdin_fd, answer_fd, status_fd, ready_fd = fds
         pid = os.fork()
         if pid == 0:
             try:
@@ -239,11 +259,12 @@ def serve(sock: socket.socket, config: dict) -> None:
                 for fd in (wake_r, wake_w, status_fd, *status_fds.values()):
                     os.close(fd)
                 sock.close()
-                _child(request, config, stdin_fd, answer_fd)
+                _child(request, config, stdin_fd, answer_fd, ready_fd)
             finally:
                 os._exit(0)
         os.close(stdin_fd)
         os.close(answer_fd)
+        os.close(ready_fd)
         status_fds[pid] = status_fd
         sock.sendall(str(pid).encode())
         _reap(status_fds)

@@ -23,6 +23,10 @@ try:
 except ImportError:  # Windows: a student's preview, without the jail
     fcntl = None
 
+# The kinds of error a student's process may report; the checker decides time-outs, memory kills and deaths
+# itself (a frame saying "timeout" is the student's own error), and a jail failure only from a never-jailed child.
+STUDENT_KINDS = ("undefined", "wire", "not_implemented", "memory", "exit", "error", "isolation")
+
 # Verdicts, worst last: the verdict of a question is the worst of its checks'.
 VERDICTS = ("pass", "instructor", "fail", "error", "timeout", "memory")  # "instructor": decided by the
 # instructor's grading only (a student bundle has no recorded answer for it); it counts neither way
@@ -159,9 +163,18 @@ class StudentProcess:
         ok, stdout = answer["ok"], answer["stdout"] if "stdout" in answer else ""
         self.stdout = stdout[:STDOUT_KEEP] + (" [...]" if len(stdout) > STDOUT_KEEP else "")
         if not ok:
-            fields = [answer.get(k, "") for k in ("kind", "message", "traceback")]
-            raise StudentError(*(f if type(f) is str else repr(f) for f in fields))
+            kind, message, trace = (f if type(f) is str else repr(f) for f in
+                                    (answer.get(k, "") for k in ("kind", "message", "traceback")))
+            if kind == "isolation" and self._may_have_run_student_code():
+                self.kill()  # a jail failure is said only by a child that never was jailed: this one was
+                raise StudentError("died", "the process running your code sent a message only the grader sends "
+                                           "(that its jail failed); it was stopped")
+            raise StudentError(kind if kind in STUDENT_KINDS else "error", message, trace)
         return answer
+
+    def _may_have_run_student_code(self) -> bool:
+        ready = getattr(self.proc, "ready", None)
+        return ready is None or ready()  # a fresh interpreter is never jailed: no jail can have failed
 
     def _read(self, n: int) -> bytes:
         while len(self._buffer) < n:

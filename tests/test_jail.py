@@ -369,7 +369,7 @@ def average(learner, n):
 
 def rebinds_and_calls(learner):
     import rlcourse.grading.worker as w
-    w.Worker._callback = lambda self, key: (lambda *a, **k: 1.0)  # too late: the callback was already made
+    w.Worker._callback = lambda self, *key: (lambda *a, **k: 1.0)  # too late: the callback was already made
     return learner(np.zeros(2), 7)
 
 def bad_call(learner):

@@ -231,6 +231,9 @@ def learning(student, seeds=CHECK_SEEDS):
     except (ValueError, TypeError) as err:
         expect(False, f"the learning needs one finite feature vector per state, of one length: {err}", call=call,
                hint="example1_features(state, z) returns a numpy array of shape (18,) (check q6)")
+    # the learning here costs time and memory in proportion to the coding's length: the lecture's has 18 entries
+    expect(table.shape == (17, 18), f"expected 18 features per state, got {table.shape[1]}", call=call,
+           hint="example1_features(state, z) returns a numpy array of shape (18,) (check q6)")
     with np.errstate(all="ignore"):   # a coding with large entries may overflow: it then learns nothing
         return example1_learning_check(table, seeds), call
 

@@ -169,21 +169,31 @@ def hidden_learning_other_seeds(student):
 
 _KEY = {"1": "ab", "2": "ac", "3": "acde", "4": "ab"}
 _OPTIONS = {"1": "abc", "2": "abc", "3": "abcde", "4": "abcd"}
-_TOPIC = {"1": "no free lunch and deep learning", "2": "ConvNets and inductive bias", "3": "inductive bias",
-          "4": "inductive bias in RL, example 1"}
 
-
-def _statement(quiz, letter):
-    def item(student):
-        got = student.quiz_answers()
+def _judged_right(student) -> int:
+    """How many of the 16 statements the answer judges as the key does (chosen = true)."""
+    got = student.quiz_answers()
+    right = 0
+    for quiz, letters in _OPTIONS.items():
         answer = got.get(quiz) if isinstance(got, dict) else None
         chosen = set(answer.replace(" ", "").lower()) if isinstance(answer, str) else set()
-        expect((letter in chosen) == (letter in _KEY[quiz]),
-               f"your verdict on statement ({letter}) of quiz {quiz} ({_TOPIC[quiz]}) is not the right one",
-               call="quiz_answers()")
+        right += sum((letter in chosen) == (letter in _KEY[quiz]) for letter in letters)
+    return right
+
+
+# The quiz pays for the statements judged right beyond what judging every statement of a quiz alike (all true,
+# or none: "") gets at best, an equal part each; the checks name no statement, so feedback reveals no key.
+_STATEMENTS = sum(len(letters) for letters in _OPTIONS.values())
+_FREE = sum(max(len(_KEY[q]), len(letters) - len(_KEY[q])) for q, letters in _OPTIONS.items())
+
+
+def _level(level):
+    def item(student):
+        right = _judged_right(student)
+        expect(right >= level, f"{right} of {_STATEMENTS} statements judged right", call="quiz_answers()",
+               hint="a statement is true or false on its own: give the letters of all the true ones")
     return item
 
 
-for _quiz, _letters in _OPTIONS.items():
-    for _letter in _letters:
-        check("q8", f"quiz {_quiz}, statement ({_letter})")(_statement(_quiz, _letter))
+for _at_least in range(_FREE + 1, _STATEMENTS + 1):
+    check("q8", f"at least {_at_least} of {_STATEMENTS} statements judged right")(_level(_at_least))

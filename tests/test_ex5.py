@@ -89,8 +89,10 @@ def test_withheld_references_cover_the_re_exports(ex5):
     assert asked <= {t.split(":")[1] for t in ex5.withhold}
 
 
-def test_quiz_has_one_hidden_check_per_statement(ex5):
+def test_quiz_pays_levels_above_judging_alike_and_names_no_statement(ex5):
     checks = [c for c in engine.load_checks(ex5, hidden=True) if c.question == "q8"]
     public = [c for c in checks if not c.hidden]
     assert len(public) == 1                                  # the format only
-    assert len(checks) - len(public) == 3 + 3 + 5 + 4        # the statements of the four quizzes
+    # 15 statements; judging each quiz's statements alike gets at best 2 + 2 + 4 + 2 = 10: levels 11..15
+    assert [c.name for c in checks if c.hidden] == [f"at least {n} of 15 statements judged right" for n in
+                                                     range(11, 16)]

@@ -119,17 +119,13 @@ def hidden_presplit(student):
 
 
 _KEY = dict(zip("1234567", "cbadbcd"))
-_TOPIC = {"1": "the sign of the semi-gradient", "2": "where StopGradient goes", "3": "the tabular limit",
-          "4": "when a = a' matters", "5": "A-split", "6": "the deadly triad", "7": "target networks"}
 
 
-def _quiz_right(student) -> tuple[list[str], str]:
-    """The quiz questions answered right, and a line naming the others."""
+def _quiz_right(student) -> list[str]:
+    """The quiz questions answered right (the feedback gives their number only: naming them gives the key away)."""
     got = student.quiz_answers()
     given = {k: v.strip().lower() for k, v in got.items() if isinstance(v, str)} if isinstance(got, dict) else {}
-    right = [k for k in _KEY if given.get(k) == _KEY[k]]
-    wrong = [f"{k} ({_TOPIC[k]})" for k in _KEY if k not in right]
-    return right, "not right: " + ", ".join(wrong) if wrong else "all right"
+    return [k for k in _KEY if given.get(k) == _KEY[k]]
 
 
 # A quiz pays for the right answers beyond the two that one letter given to every question gets (the key uses
@@ -140,9 +136,8 @@ _FREE = max(list(_KEY.values()).count(letter) for letter in "abcd")
 
 def _quiz_level(level):
     def item(student):
-        right, which = _quiz_right(student)
-        expect(len(right) >= level, f"{len(right)} of {len(_KEY)} quiz answers are right, {which}",
-               call="quiz_answers()")
+        right = _quiz_right(student)
+        expect(len(right) >= level, f"{len(right)} of {len(_KEY)} quiz answers are right", call="quiz_answers()")
     return item
 
 

@@ -213,6 +213,7 @@ def student_library(course: Course | None = None) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix=".building-", dir=home))
     try:
         write_library(tmp, items)
+        tmp.chmod(0o755)  # mkdtemp's 0700 would hide it from the jailed student's own uid (lazy imports fail)
         try:
             os.rename(tmp, final)
         except OSError:  # another grading run finished the same build first: use that one

@@ -428,3 +428,11 @@ def forge(kind):
         with pytest.raises(StudentError) as err:
             p.load(LoadRequest(cells=[]))
     assert err.value.kind == "isolation" and "no namespaces in this test" in err.value.message
+
+
+def test_modules_not_preloaded_import_in_the_jail():
+    # the student's uid must be able to read the student library: a module the zygote did not import (here
+    # rlcourse.navigation for ex1) is imported inside the jail, under that uid
+    source = "def imports():\n    import rlcourse.navigation.action_cells as m\n    return m.__file__"
+    with jailed(source, preload=("numpy", "rlcourse.linear")) as p:
+        assert p.imports().startswith(LIBRARY)

@@ -29,13 +29,26 @@ def student_calls(student) -> mc.Calls:
     return calls
 
 
+def references_answer() -> bool:
+    """Whether the library's references answer here: always in the instructor's course, where the grade of record
+    verifies every value; not in the student bundle's preview, whose stubs know only the public checks' calls."""
+    from rlcourse.features import rbf_features
+
+    try:
+        rbf_features(np.full(2, 0.123457), np.full((1, 2), 0.5), np.ones(2))
+        return True
+    except Exception:  # the bundle's stub: no recorded answer for this call
+        return False
+
+
 def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK["seeds"],
                    episodes: int = mc.LEARNING_CHECK["episodes"]) -> np.ndarray:
     """Steps per episode (len(seeds), episodes) of ex1 q5's training runs with the student's four functions.
 
     A value the loop cannot use (wrong shape, not an action) fails the check with what came back."""
     try:
-        return mc.learning_check_run(student_calls(student), wire.rng_ref, seeds, episodes, verify=True)
+        return mc.learning_check_run(student_calls(student), wire.rng_ref, seeds, episodes,
+                                     verify=references_answer())
     except mc.LearningCheckError as err:
         raise CheckFailed(f"the training loop stopped: {err}") from None
 

@@ -165,7 +165,7 @@ def _drop_capabilities() -> None:
     _check(_syscall(SYS_CAPSET, header, data), "capset")
 
 
-def _become_student(as_root: bool, outside_uid: int, outside_gid: int, student_uid: int) -> None:
+def _become_student(as_root: bool, student_uid: int) -> None:
     if as_root:
         os.setgroups([])
         os.setresgid(student_uid, student_uid, student_uid)
@@ -249,7 +249,7 @@ def enter(spec: JailSpec) -> None:
         _prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
         _build_root(spec, f"uid={student_uid},gid={student_uid}" if as_root else "uid=0,gid=0")
         _libc.sethostname(b"jail", 4)
-        _become_student(as_root, outside_uid, outside_gid, student_uid)
+        _become_student(as_root, student_uid)
         _limit(spec)
     except JailError:
         raise

@@ -36,6 +36,7 @@ import numpy as np
 
 from rlcourse.course import Course
 from rlcourse.course import load as load_course
+from rlcourse.grading.notebook import parse_python
 from rlcourse.grading.wire import WireError, from_plain, to_plain
 
 PACKAGE = Path(__file__).resolve().parent
@@ -92,7 +93,7 @@ def _stub_body(item: Withheld, answering: bool) -> list[ast.stmt]:
                 f".recorded_answer({item.target!r}, {item.message!r}, locals())")
     else:
         code = f"raise NotImplementedError({item.message!r})"
-    return ast.parse(code).body
+    return parse_python(code).body
 
 
 def _is_compiled(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
@@ -116,7 +117,7 @@ def _stub_class(node: ast.ClassDef, item: Withheld) -> ast.ClassDef:
     methods = [_stub_function(n, item, answering=False) for n in node.body
                if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))]
     if not any(m.name == "__init__" for m in methods):
-        init = ast.parse("def __init__(self, *args, **kwargs): pass").body[0]
+        init = parse_python("def __init__(self, *args, **kwargs): pass").body[0]
         init.body = _stub_body(item, answering=False)
         methods.insert(0, init)
     stub = ast.ClassDef(name=node.name, bases=node.bases, keywords=node.keywords, decorator_list=[], body=methods,
@@ -136,7 +137,7 @@ def _definitions(body: list[ast.stmt], prefix: str = ""):
 def strip_source(source: str, items: list[Withheld], answering: bool = False, filename: str = "<module>") -> str:
     """``source`` with each of ``items`` (all of this module) replaced by its stub; other lines verbatim."""
     lines = source.splitlines(keepends=True)
-    tree = ast.parse(source, filename)
+    tree = parse_python(source, filename)
     defined = dict(_definitions(tree.body))
     wanted = {item.qualname: item for item in items}
     missing = sorted(set(wanted) - set(defined))

@@ -19,7 +19,7 @@ from pathlib import Path
 from rlcourse.course import Course, Exercise
 from rlcourse.course import load as load_course
 from rlcourse.grading.engine import ExerciseResult, grade_notebook
-from rlcourse.grading.notebook import answer_cells, grade_id, read_notebook
+from rlcourse.grading.notebook import answer_cells, grade_id, parse_python, read_notebook
 
 MIN_MISTAKES = 5
 STANDARD_KINDS = ("constant", "zeros", "echo")
@@ -70,7 +70,7 @@ def _definitions(solution: dict, ex: Exercise) -> dict[str, tuple[str, ast.stmt]
 
     found: dict[str, tuple[str, ast.stmt]] = {}
     for cell in answer_cells(solution, ex.id):
-        for node in ast.parse(strip_magics(cell["source"])).body:
+        for node in parse_python(strip_magics(cell["source"])).body:
             if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
                 found[node.name] = (cell["name"], node)
     return found

@@ -248,3 +248,36 @@ def test_a_check_only_the_instructor_can_decide_counts_neither_way():
                             str(student_library(course)))
     assert result.points == result.max_points and result.verdict == "instructor"
     assert "instructor's grader" in result.message
+
+
+def test_parsing_in_many_threads_at_once_while_finalizers_run():
+    # CI failed with "SystemError: AST constructor recursion depth mismatch" when questions graded in pool
+    # threads parsed set-up cells at once: CPython 3.11 keeps the AST converter's depth in shared state, and a
+    # finalizer run by the garbage collector mid-conversion lets another thread parse (raw ast.parse fails here)
+    import threading
+
+    from rlcourse.grading.notebook import parse_python
+
+    source = (ROOT / "rlcourse" / "grading" / "engine.py").read_text()
+    errors: list[Exception] = []
+
+    class Cyclic:
+        def __del__(self):
+            sum(range(50))
+
+    def parse_while_collecting():
+        for _ in range(100):
+            try:
+                parse_python(source)
+            except SystemError as err:
+                errors.append(err)
+                return
+            for item in [Cyclic() for _ in range(20)]:
+                item.me = item
+
+    threads = [threading.Thread(target=parse_while_collecting) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []

@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from conftest import ROOT
@@ -76,8 +77,10 @@ def test_the_root_holds_only_the_runtime_the_packages_and_the_student_library():
     with jailed(source) as p:
         top, cwd, beside_venv = p.view()
     assert cwd == "/scratch"
+    # the interpreter, the venv and the student library keep their paths: their first components are there too
+    kept = {Path(p).resolve().parts[1] for p in (sys.base_prefix, sys.prefix, LIBRARY)}
     assert set(top) <= {"bin", "sbin", "lib", "lib32", "lib64", "libx32", "usr", "etc", "dev", "proc", "scratch",
-                        "tmp", "root", "work", "home", "opt"}
+                        "tmp"} | kept
     assert ".git" not in beside_venv and "solutions" not in beside_venv and "autograder" not in beside_venv
 
 

@@ -14,6 +14,7 @@ import json
 import os
 import re
 import stat
+import threading
 from pathlib import Path
 
 MAX_NOTEBOOK_BYTES = 16 * 2**20   # a notebook with its outputs cleared is far smaller
@@ -227,6 +228,16 @@ def setup_cells(nb: dict, exercise: str) -> list[dict]:
             if c.get("cell_type") == "code" and grade_id(c).startswith(f"{exercise}-setup")]
 
 
+_PARSE = threading.Lock()
+
+
+def parse_python(source: str, filename: str = "<unknown>") -> ast.Module:
+    """``ast.parse``, one thread at a time: CPython 3.11's parser keeps its recursion depth in shared state, and
+    two threads parsing at once fail with "SystemError: AST constructor recursion depth mismatch"."""
+    with _PARSE:
+        return ast.parse(source, filename)
+
+
 def imported_modules(cells: list[dict]) -> list[str]:
     """The absolute imports of (trusted) cells, in order: the student processes' zygote imports them once."""
     from rlcourse.grading.worker import strip_magics  # the worker imports numpy: only when needed
@@ -234,7 +245,7 @@ def imported_modules(cells: list[dict]) -> list[str]:
     found: list[str] = []
     for cell in cells:
         try:
-            tree = ast.parse(strip_magics(cell["source"]))
+            tree = parse_python(strip_magics(cell["source"]))
         except SyntaxError:
             continue
         for node in ast.walk(tree):

@@ -43,8 +43,8 @@ def test_non_plain_values_are_refused(value):
 
 
 def test_a_huge_header_is_refused_before_it_is_parsed():
-    # the review: 60 MB of {"__float__": ...} dicts grew the checker by ~0.9 GB once parsed
-    frame = wire.dumps({"value": wire.to_plain([0.5] * 400_000)})
+    # the review: 60 MB of floats in a JSON list grew the checker by ~0.9 GB once parsed
+    frame = wire.dumps({"value": wire.to_plain([0.5] * 2_000_000)})
     with pytest.raises(wire.WireError, match="return large data as a numpy array"):
         wire.loads(frame)
     big = wire.loads(wire.dumps({"value": wire.to_plain(np.zeros(2_000_000))}))  # the same data as an array

@@ -12,6 +12,7 @@ boards costs a copy, not an encoding). The reader refuses a frame larger than it
 from __future__ import annotations
 
 import json
+import math
 import numbers
 import struct
 from fractions import Fraction
@@ -34,33 +35,35 @@ def to_plain(obj: Any, _depth: int = 0) -> Any:
     """Convert a value to JSON-compatible tagged data, rejecting anything that is not plain data."""
     if _depth > 32:
         raise WireError("a value nested more than 32 levels deep")
-    if obj is None or type(obj) in (bool, str):
-        return obj
-    if type(obj) is int:
-        return obj if abs(obj) < 2**53 else {"__int__": str(obj)}
-    if type(obj) is float:
-        return {"__float__": repr(obj)}  # keeps nan/inf and every bit
-    if type(obj) is Fraction:
-        return {"__fraction__": [str(obj.numerator), str(obj.denominator)]}
-    if isinstance(obj, np.generic) and obj.dtype.kind in _NUMERIC_KINDS:
-        return to_plain(np.asarray(obj).reshape(()), _depth)
-    if isinstance(obj, np.ndarray):
-        # a C-ordered base-class copy: drops any subclass behaviour, keeps the shape (0-d included)
-        arr = np.array(obj, copy=True, subok=False, order="C")
+    kind = type(obj)  # the common kinds first: a learning check sends tens of thousands of these a minute
+    if kind is np.ndarray or isinstance(obj, np.ndarray):
+        # a base-class copy in C order: drops any subclass behaviour, keeps the shape (0-d included)
+        arr = obj if kind is np.ndarray else np.array(obj, copy=True, subok=False)
         if arr.dtype.kind not in _NUMERIC_KINDS:
             raise WireError(f"an array of dtype {arr.dtype} (only numeric arrays are accepted)")
-        return {"__ndarray__": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
-    if type(obj) in (list, tuple):
-        items = [to_plain(x, _depth + 1) for x in obj]
-        return items if type(obj) is list else {"__tuple__": items}
-    if type(obj) is dict:
+        return {"__ndarray__": arr.dtype.str, "shape": list(arr.shape), "data": arr.tobytes(order="C")}
+    if kind is float:
+        return obj if math.isfinite(obj) else {"__float__": repr(obj)}  # JSON keeps every bit of a finite float
+    if kind is list:
+        return [to_plain(x, _depth + 1) for x in obj]
+    if obj is None or kind is bool or kind is str:
+        return obj
+    if kind is int:
+        return obj if abs(obj) < 2**53 else {"__int__": str(obj)}
+    if kind is tuple:
+        return {"__tuple__": [to_plain(x, _depth + 1) for x in obj]}
+    if kind is dict:
         if obj.keys() & TOKENS:
             return dict(obj)
         if not all(type(k) is str for k in obj):
             raise WireError("a dict with non-string keys")
         return {"__dict__": {k: to_plain(v, _depth + 1) for k, v in obj.items()}}
+    if kind is Fraction:
+        return {"__fraction__": [str(obj.numerator), str(obj.denominator)]}
+    if isinstance(obj, np.generic) and obj.dtype.kind in _NUMERIC_KINDS:
+        return to_plain(np.asarray(obj).reshape(()), _depth)
     torch_tensor = _torch_tensor_type()
-    if torch_tensor is not None and type(obj) is torch_tensor:
+    if torch_tensor is not None and kind is torch_tensor:
         return to_plain(obj.detach().cpu().numpy(), _depth)
     raise WireError(_describe(obj))
 
@@ -77,18 +80,10 @@ def from_plain(data: Any, token: Callable[[dict], Any] | None = None) -> Any:
 
     ``token`` resolves request tokens such as ``{"__student__": "rbf_features"}`` (see :func:`student_ref`).
     """
-    if data is None or type(data) in (bool, int, float, str):
-        return data
-    if type(data) is list:
+    kind = type(data)
+    if kind is list:
         return [from_plain(x, token) for x in data]
-    if type(data) is dict:
-        if "__float__" in data:
-            return float(data["__float__"])
-        if "__int__" in data:
-            return int(data["__int__"])
-        if "__fraction__" in data:
-            num, den = data["__fraction__"]
-            return Fraction(int(num), int(den))
+    if kind is dict:
         if "__ndarray__" in data:
             dtype = np.dtype(data["__ndarray__"])
             if dtype.kind not in _NUMERIC_KINDS:
@@ -100,12 +95,21 @@ def from_plain(data: Any, token: Callable[[dict], Any] | None = None) -> Any:
                 return np.frombuffer(raw, dtype=dtype).reshape(data["shape"]).copy()
             except (TypeError, ValueError) as exc:
                 raise WireError(f"an array whose bytes do not match its shape ({exc})") from None
+        if "__float__" in data:
+            return float(data["__float__"])
         if "__tuple__" in data:
             return tuple(from_plain(x, token) for x in data["__tuple__"])
         if "__dict__" in data:
             return {k: from_plain(v, token) for k, v in data["__dict__"].items()}
+        if "__int__" in data:
+            return int(data["__int__"])
+        if "__fraction__" in data:
+            num, den = data["__fraction__"]
+            return Fraction(int(num), int(den))
         if token is not None and data.keys() & TOKENS:
             return token(data)
+    elif data is None or kind is bool or kind is int or kind is float or kind is str:
+        return data
     raise WireError(_describe(data))
 
 

@@ -218,21 +218,28 @@ def run_sarsa(
     return steps
 
 
+def _close(got: np.ndarray, want: np.ndarray, rtol: float = 1e-6, atol: float = 1e-9) -> bool:
+    """``np.allclose(got, want, rtol, atol)``, its test done directly first: allclose's own checks cost more
+    than the whole step here, and only a value that fails the direct test (a wrong one, or an inf) needs them."""
+    if (np.abs(got - want) <= atol + rtol * np.abs(want)).all():
+        return True
+    return bool(np.allclose(got, want, rtol=rtol, atol=atol))
+
+
 def _verify_step(run, phi, q, action, weights, centers, widths, alpha, gamma, epsilon) -> None:
     """The values of one step equal the references' on the same inputs (ε = 0: the action is a greedy one)."""
-    tol = dict(rtol=1e-6, atol=1e-9)
     where = f"episode {run.episode + 1}, step {run.t + 1}"
-    if not np.allclose(phi, _features.rbf_features(run.obs, centers, widths), **tol):
+    if not _close(phi, _features.rbf_features(run.obs, centers, widths)):
         raise LearningCheckError(f"rbf_features differs from the reference at {where} (state {run.obs})")
-    if not np.allclose(q, _linear.q_values(run.weights, phi), **tol):
+    if not _close(q, _linear.q_values(run.weights, phi)):
         raise LearningCheckError(f"q_values differs from the reference (weights @ phi) at {where}")
-    if epsilon == 0 and not np.isclose(q[action], q.max(), **tol):
+    if epsilon == 0 and not _close(q[action], q.max()):
         raise LearningCheckError(f"epsilon_greedy with epsilon = 0 chose action {action}, not a greedy one, at "
                                  f"{where} (Q-values {np.round(q, 4)})")
     if weights is not None:
         want = _linear.sarsa_update(run.weights, run.phi, run.action, run.reward, phi, action, run.terminated,
                                     alpha, gamma)
-        if not np.allclose(weights, want, **tol):
+        if not _close(weights, want):
             raise LearningCheckError(f"sarsa_update differs from the reference at {where}")
 
 

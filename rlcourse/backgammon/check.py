@@ -136,8 +136,8 @@ class StudentPieces:
         self.student = student
         self.refs = [student_ref(name) for name in ("encode", "td_delta", "td_lambda_update", "choose_move")]
 
-    def move(self, *args) -> dict:
-        return self.student.run("rlcourse.backgammon.check:td_gammon_move", *self.refs, *args)
+    def move(self, *args, meanwhile: Callable[[], None] = lambda: None) -> dict:
+        return self.student.run_overlapped(meanwhile, "rlcourse.backgammon.check:td_gammon_move", *self.refs, *args)
 
 
 class LocalPieces:
@@ -147,7 +147,8 @@ class LocalPieces:
                  td_lambda_update: Callable = td_lambda_update, choose_move: Callable = choose_move):
         self.functions = (encode or _reference_encode, td_delta, td_lambda_update, choose_move)
 
-    def move(self, *args) -> dict:
+    def move(self, *args, meanwhile: Callable[[], None] = lambda: None) -> dict:
+        meanwhile()
         return td_gammon_move(*self.functions, *args)
 
 
@@ -219,11 +220,18 @@ def _close(got: np.ndarray, want: np.ndarray) -> bool:
     return bool((np.abs(got - want) <= 1e-6 + 1e-5 * np.abs(want)).all())
 
 
+def _as_encodings(got: Any, n: int) -> np.ndarray | None:
+    """The student's encodings as float32 (n, 198) if they have that shape, else None."""
+    if isinstance(got, np.ndarray) and got.shape == (n, N_INPUTS) and got.dtype.kind in "iuf":
+        return got.astype(np.float32)
+    return None
+
+
 def _checked_encodings(got: Any, boards: np.ndarray, players: list, where: str) -> np.ndarray:
     """The student's encodings of ``boards`` as float32 (n, 198), each compared with the reference."""
     want = _encodings(boards, players)
-    if isinstance(got, np.ndarray) and got.shape == want.shape and got.dtype.kind in "iuf":
-        X = got.astype(np.float32)
+    X = _as_encodings(got, len(want))
+    if X is not None:
         if _close(X, want):
             return X
         i = int(np.flatnonzero(~(np.abs(X - want) <= 1e-6 + 1e-5 * np.abs(want)).all(axis=1))[0])
@@ -271,11 +279,42 @@ def _checked_td(got: dict, params: list, td: dict, where: str) -> tuple[list[np.
     return params, traces
 
 
+class _Pending:
+    """The comparisons of an answer with the reference, done while the student's process computes the next
+    move (:meth:`StudentPieces.move`'s ``meanwhile``): the loop goes on with the answer's values at once, and a
+    wrong one still ends the check at the move that returned it, before any verdict."""
+
+    def __init__(self) -> None:
+        self.checks: list[Callable[[], Any]] = []
+
+    def add(self, check: Callable[[], Any]) -> None:
+        self.checks.append(check)
+
+    def settle(self) -> None:
+        checks, self.checks = self.checks, []
+        for check in checks:
+            check()
+
+
+def _td_update(got: dict, params: list, td: dict, where: str, pending: _Pending) -> tuple[list, list]:
+    """The student's (new_params, new_traces) as float32 arrays, their comparison with the reference pending;
+    malformed ones are judged at once."""
+    update = got["update"]
+    pair = update if isinstance(update, (list, tuple)) and len(update) == 2 else (None, None)
+    new = _as_arrays(pair[0], params), _as_arrays(pair[1], td["traces"])
+    if new[0] is None or new[1] is None:
+        _checked_td(got, params, td, where)
+    pending.add(lambda: _checked_td(got, params, td, where))
+    return new
+
+
 def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG, where: str = "") -> tuple[int, int]:
     """One self-play game driven by ``pieces``, ``net.theta`` updated after every move; returns (winner, plies).
 
     The dice follow :func:`rlcourse.backgammon.train.train_self_play` (the same ``rng`` calls), and so does
-    the order of the computations: V(s') is the value computed for the move choice, before this move's update."""
+    the order of the computations: V(s') is the value computed for the move choice, before this move's update.
+    Each answer is compared with the reference while the student's process computes the next move; a value
+    used before its comparison can only have led to a later disagreement, so that one settles first."""
     state = initial_board()
     player, dice = opening_roll(rng)
     rolls = rng.integers(1, 7, size=(512, 2))
@@ -286,10 +325,15 @@ def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG,
     X = _checked_encodings(got["encodings"], boards, players, f"{where}, the start")
     h, v = _forward(net, X[:1])
     x, h, v, X = X[0], h[0], float(v[0]), X[1:]
+    pending = _Pending()
     for ply in range(100000):
         at = f"{where}, move {ply + 1}"
         Hs, V = _forward(net, X)
-        k = _checked_choice(got["choice"], V, player, at)
+        try:
+            k = _checked_choice(got["choice"], V, player, at)
+        except Disagreement:
+            pending.settle()
+            raise
         nxt = A[k]
         done_0, done_1 = nxt.max() <= 0, nxt.min() >= 0
         terminated = bool(done_0 or done_1)
@@ -303,12 +347,18 @@ def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG,
             dice = (int(rolls[ply % 512, 0]), int(rolls[ply % 512, 1]))
             A = afterstates_fast(state, dice, player)
             boards, players, mover = A, [1 - player] * len(A), player
-        got = pieces.move(params, td, boards, players, mover)
-        net.params, traces = _checked_td(got, params, td, at)
+        got = pieces.move(params, td, boards, players, mover, meanwhile=pending.settle)
+        net.params, traces = _td_update(got, params, td, at, pending)
         if terminated:
+            pending.settle()
             return (0 if done_0 else 1), ply + 1
         x, h, v = X[k], Hs[k], float(V[k])
-        X = _checked_encodings(got["encodings"], boards, players, at)
+        X = _as_encodings(got["encodings"], len(boards))
+        if X is None:
+            pending.settle()
+            _checked_encodings(got["encodings"], boards, players, at)
+        pending.add(lambda got=got, boards=boards, players=players, at=at:
+                    _checked_encodings(got["encodings"], boards, players, at))
     raise RuntimeError("game did not end")
 
 

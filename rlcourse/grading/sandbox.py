@@ -14,7 +14,7 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 from rlcourse.grading import wire
 
@@ -56,6 +56,7 @@ STDOUT_KEEP = 4000         # characters of what the student's code printed that 
 @dataclass
 class Limits:
     seconds: float = 30.0
+    call_seconds: float | None = None      # one call (a request's answer), e.g. to stop an endless loop early
     memory_mb: int = 3072
     scratch_mb: int = 64
     processes: int = 64
@@ -130,12 +131,16 @@ class StudentProcess:
         self._read_fd = read_fd
         self._timed_out = False
         self.deadline = time.monotonic() + limits.seconds
+        self._wait_until = self.deadline
 
     # -- protocol
 
     def _write(self, message: dict) -> None:
         if self.proc.poll() is not None:
             raise self._death()
+        calling = message.get("op") != "load" and self.limits.call_seconds is not None
+        self._wait_until = min(self.deadline, time.monotonic() + self.limits.call_seconds) if calling \
+            else self.deadline
         try:
             self.proc.stdin.write(wire.dumps(message))
             self.proc.stdin.flush()
@@ -156,6 +161,10 @@ class StudentProcess:
 
     def _send(self, request: dict) -> dict:
         self._write(request)
+        return self._answer()
+
+    def _answer(self) -> dict:
+        """The answer to the request just written (the student's calls of our callbacks served meanwhile)."""
         answer = self._receive()
         while "callback" in answer:  # the student's code called one of ours: it runs here, on plain data
             self._write(self._run_callback(answer))
@@ -178,10 +187,14 @@ class StudentProcess:
 
     def _read(self, n: int) -> bytes:
         while len(self._buffer) < n:
-            remaining = self.deadline - time.monotonic()
+            remaining = self._wait_until - time.monotonic()
             if remaining <= 0:
                 self._timed_out = True
                 self.kill()
+                if self._wait_until < self.deadline:
+                    raise StudentError("timeout", f"one call of your code gave no answer within "
+                                                  f"{self.limits.call_seconds:g} s (an endless loop, or far too "
+                                                  "slow: the reference answers in a fraction of that)")
                 raise StudentError("timeout", f"no answer within the time limit of {self.limits.seconds:g} s "
                                               "(an endless loop, or far too slow)")
             ready, _, _ = select.select([self._read_fd], [], [], remaining)
@@ -232,6 +245,21 @@ class StudentProcess:
         takes the student's functions, passed as ``wire.student_ref(name)``)."""
         return self._call({"__library__": target}, args, kwargs)
 
+    def run_overlapped(self, meanwhile: Callable[[], None], target: str, *args: Any, **kwargs: Any) -> Any:
+        """:meth:`run`, with ``meanwhile()`` done here while the student's process computes (e.g. checking the
+        previous answer against the reference): the two processes then use two cores. The answer is read
+        even when ``meanwhile`` raises, so the next request gets its own answer; that exception wins."""
+        self._write(self._request({"__library__": target}, args, kwargs))
+        try:
+            meanwhile()
+        except BaseException:
+            try:
+                self._answer()
+            except StudentError:
+                pass
+            raise
+        return self._value(self._answer())
+
     def callback(self, fn: Any, pure: bool = False) -> dict:
         """``fn`` as an argument of a call: the student's code gets a function that calls ``fn`` *here*, in the
         checker, with plain data (so what it records or computes cannot be rebound by the student's code).
@@ -257,17 +285,28 @@ class StudentProcess:
         answer = self._call({"__student__": name}, args, kwargs, keep=True)
         return StudentObject(self, answer["object"], name)
 
-    def _call(self, target: dict, args: tuple, kwargs: dict, keep: bool = False) -> Any:
+    @staticmethod
+    def _request(target: dict, args: tuple, kwargs: dict, keep: bool = False) -> dict:
         request = {"op": "call", "target": target, "args": wire.to_plain(list(args)), "kwargs": wire.to_plain(kwargs)}
         if keep:
             request["keep"] = True
-        answer = self._send(request)
-        mutated = answer.get("mutated", [])
-        self.last_mutated = [i for i in mutated if type(i) is int] if type(mutated) is list else []
+        return request
+
+    def _call(self, target: dict, args: tuple, kwargs: dict, keep: bool = False) -> Any:
+        answer = self._send(self._request(target, args, kwargs, keep))
         if keep:
+            self._note_mutated(answer)
             if type(answer.get("object")) is not int:
                 raise StudentError("wire", "returned no object")
             return answer
+        return self._value(answer)
+
+    def _note_mutated(self, answer: dict) -> None:
+        mutated = answer.get("mutated", [])
+        self.last_mutated = [i for i in mutated if type(i) is int] if type(mutated) is list else []
+
+    def _value(self, answer: dict) -> Any:
+        self._note_mutated(answer)
         try:
             return wire.from_plain(answer.get("value"))
         except wire.WireError as exc:

@@ -47,6 +47,7 @@ class Exercise:
     preload: tuple[str, ...] = ()
     withhold: tuple[str, ...] = ()
     root: Path = field(default=Path("."), compare=False)
+    call_limit: float | None = None      # seconds one call of the student's code may take (None: the question's)
 
     @property
     def source(self) -> Path:
@@ -144,6 +145,16 @@ def _question(table: dict, where: str) -> Question:
     return Question(qid, float(points), table.get("title", ""), functions, manual, table.get("time_limit"))
 
 
+def _call_limit(table: dict, eid: str) -> float | None:
+    if "call_limit" not in table:
+        return None
+    value = _require(table, "call_limit", f"exercise {eid}", (int, float))
+    if value <= 0:
+        raise CourseError(f"{MANIFEST}: exercise {eid} has call_limit = {value}; it must be a positive number of "
+                          "seconds (or left out: a call may then take the whole question's time)")
+    return float(value)
+
+
 def load(root: Path | None = None, check_notebooks: bool = True) -> Course:
     """Load and validate ``course.toml`` (by default also against the notebooks' nbgrader metadata)."""
     root = Path(root).resolve() if root else find_root()
@@ -174,7 +185,7 @@ def load(root: Path | None = None, check_notebooks: bool = True) -> Course:
         exercises.append(Exercise(
             eid, t.get("title", ""), int(t.get("part", 0)), _require(t, "notebook", f"exercise {eid}", str),
             questions, float(t.get("time_limit", 30)), int(t.get("memory_mb", 3072)),
-            tuple(t.get("preload", ())), tuple(t.get("withhold", ())), root))
+            tuple(t.get("preload", ())), tuple(t.get("withhold", ())), root, _call_limit(t, eid)))
     course = Course(_require(meta, "name", "[course]", str), int(meta.get("seed", 0)), root, lectures,
                     tuple(exercises))
     if check_notebooks:

@@ -70,3 +70,11 @@ def test_question_graded_in_notebook_but_not_declared(tmp_path):
 
 def test_every_exercise_source_agrees_with_the_manifest():
     load(ROOT, check_notebooks=True)  # raises on any disagreement
+
+
+def test_call_limit_must_be_a_positive_number_of_seconds(tmp_path):
+    make_course(tmp_path, HEAD + "call_limit = 0\n" + Q.format(id="q1", p=1), {"q1": 1})
+    with pytest.raises(CourseError, match="exercise ex1 has call_limit = 0; it must be a positive number"):
+        load(tmp_path)
+    (tmp_path / "course.toml").write_text(HEAD + "call_limit = 2\n" + Q.format(id="q1", p=1))
+    assert load(tmp_path).exercise("ex1").call_limit == 2.0

@@ -82,3 +82,17 @@ def test_a_module_that_fails_to_import_is_reported_by_the_child_not_the_zygote()
                                                          "source": "import no_such_module_for_rlcourse"}]))
     with student("def one():\n    return 1") as p:
         assert p.one() == 1
+
+
+def test_a_call_limit_stops_one_endless_call_but_not_a_slow_load():
+    # the question may take 60 s, one call 1 s: an endless loop is stopped by the call's limit (its own message),
+    # while loading the cells (imports, definitions) may take longer than one call
+    proc = StudentProcess(Limits(seconds=60, call_seconds=1, memory_mb=1024), preload=PRELOAD, library=LIBRARY)
+    with proc:
+        proc.load(LoadRequest(cells=[{"name": "answer", "source": "import time\ntime.sleep(1.5)\n\n"
+                                      "def spin():\n    while True:\n        pass\n\ndef one():\n    return 1"}],
+                              preload=PRELOAD))
+        assert proc.one() == 1
+        with pytest.raises(StudentError, match="one call of your code gave no answer within 1 s") as err:
+            proc.spin()
+        assert err.value.verdict == "timeout"

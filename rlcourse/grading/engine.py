@@ -161,7 +161,8 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                    isolate: bool = True) -> QuestionResult:
     results: list[CheckResult] = []
     fatal: StudentError | None = None
-    limits = Limits(seconds=exercise.time_limit_of(question), memory_mb=exercise.memory_mb)
+    limits = Limits(seconds=exercise.time_limit_of(question), call_seconds=exercise.call_limit,
+                    memory_mb=exercise.memory_mb)
     # the zygote imports the preloads and whatever the set-up cells import, once for every question
     warm = list(dict.fromkeys([*exercise.preload, *imported_modules(setup)]))
     with StudentProcess(limits, preload=warm, library=library, isolate=isolate) as student:

@@ -282,6 +282,15 @@ TWINS = {
         got = [shift, float(np.linalg.norm(np.roll(view, shift, axis=0) - stored))]
         squared = [((np.roll(view, s, axis=0) - stored) ** 2).sum() for s in range(12)]
         want = [int(np.argmin(squared)), float(np.sqrt(min(squared)))]""",
+    "the Gabor bank's patch indices (ex6 q2)": """
+        from rlcourse.navigation.gabor import _patch_indices
+        rng = np.random.default_rng(0)
+        image, kernels, locations = rng.random((12, 20)), rng.random((2, 3, 3)) + 1j * rng.random((2, 3, 3)), \
+            np.array([[0, 0], [5, 19], [11, 7]])
+        rows, cols = _patch_indices(image.shape, locations, 3)
+        got = np.abs(image[rows, cols].reshape(3, -1) @ kernels.reshape(2, -1).T)
+        want = [[abs(sum(image[min(max(r + v, 0), 11), (c + u) % 20] * k[v + 1, u + 1]
+                         for v in (-1, 0, 1) for u in (-1, 0, 1))) for k in kernels] for r, c in locations]""",
     "ε without its clip (ex4 q5)": """
         from rlcourse.dqn.mistakes import epsilon_no_clip
         got = [epsilon_no_clip(min(t, 100), 1.0, 0.05, 100) for t in (0, 50, 100, 500)]

@@ -96,3 +96,23 @@ def test_a_call_limit_stops_one_endless_call_but_not_a_slow_load():
         with pytest.raises(StudentError, match="one call of your code gave no answer within 1 s") as err:
             proc.spin()
         assert err.value.verdict == "timeout"
+
+
+def test_overlapped_checker_work_keeps_the_protocol_in_step_when_it_raises():
+    from rlcourse.grading.wire import student_ref
+
+    with StudentProcess(Limits(seconds=30, memory_mb=1024), preload=PRELOAD + ["rlcourse.grading.probes"],
+                        library=LIBRARY) as p:
+        p.load(LoadRequest(cells=[{"name": "answer", "source": "def double(x):\n    return 2 * x"}],
+                           preload=PRELOAD + ["rlcourse.grading.probes"]))
+        done = []
+        chain = "rlcourse.grading.probes:call_chain"
+        assert p.run_overlapped(lambda: done.append(1), chain, [[student_ref("double"), [3]]]) == [6]
+        assert done == [1]
+
+        def fails():
+            raise ValueError("the previous answer was wrong")
+
+        with pytest.raises(ValueError, match="previous answer"):
+            p.run_overlapped(fails, chain, [[student_ref("double"), [4]]])
+        assert p.double(5) == 10  # its own answer, not the one left by the overlapped call

@@ -177,9 +177,14 @@ def run_sarsa(
     max_total_steps: int | None = None,
     rng_arg: Callable[[int], object] = np.random.default_rng,
     verify: bool = False,
+    time_budget: float | None = None,
 ) -> np.ndarray:
     """Semi-gradient SARSA(0) on gymnasium's ``MountainCar-v0``, one run per seed; steps per episode
     (len(seeds), episodes).
+
+    ``time_budget`` (s, the grader's): give up, with :class:`LearningCheckError`, once the pace so far
+    would need more than twice that for the :data:`LEARNING_CHECK` ``reference_steps`` a passing run takes (a
+    function printing a million lines per call is told so in seconds, not at the question's time limit).
 
     ``verify`` (the grader's run): every value is compared with the library's reference on the same inputs
     before the loop uses it, and the action must be greedy for the Q-values (ε = 0): a run is then the
@@ -207,15 +212,30 @@ def run_sarsa(
         runs.append(_Run(env, np.random.default_rng(seed), weights, weights, env.reset(seed=seed)[0]))
     steps = np.full((len(runs), episodes), max_steps, dtype=int)
     live = list(range(len(runs))) if episodes > 0 else []
+    start, done = time.perf_counter(), 0
     try:
         with np.errstate(all="ignore"):  # a diverging learner is detected below, not by floating-point warnings
             while live:
                 live = _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg,
                                    max_total_steps, verify)
+                done += 1
+                if time_budget is not None:
+                    _keep_pace(time.perf_counter() - start, done, time_budget)
     finally:
         for run in runs:
             run.env.close()
     return steps
+
+
+def _keep_pace(seconds: float, done: int, budget: float) -> None:
+    """Raise once ``done`` steps in ``seconds`` (5 s at least) project past twice ``budget`` for a passing run."""
+    needed = LEARNING_CHECK["reference_steps"]
+    if seconds > 5 and seconds / done * needed > 2 * budget:
+        raise LearningCheckError(
+            f"far too slow to learn in time: {done} steps of the runs took {seconds:.0f} s; at this pace the "
+            f"{needed} steps a passing run takes would need {seconds / done * needed:.0f} s (the check has "
+            f"{budget:.0f} s; the reference functions take about 1 ms a step): no printing, no copies of big "
+            "arrays, nothing but the computation in the four functions")
 
 
 def _close(got: np.ndarray, want: np.ndarray, rtol: float = 1e-6, atol: float = 1e-9) -> bool:
@@ -344,6 +364,7 @@ LEARNING_CHECK: dict = dict(
     epsilon=0.0,
     max_steps=1_000,
     max_total_steps=15_000,
+    reference_steps=7_000,   # lockstep steps of a passing run, at least (the reference: 7 224-7 613, seeds 0-29)
 )
 
 
@@ -358,16 +379,18 @@ def learning_check_run(
     seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
     episodes: int = LEARNING_CHECK["episodes"],
     verify: bool = False,
+    time_budget: float | None = None,
 ) -> np.ndarray:
     """Steps per episode (len(seeds), episodes) of :func:`run_sarsa` in the fixed configuration
-    :data:`LEARNING_CHECK`, the four functions reached through ``calls`` (``verify``: see :func:`run_sarsa`).
+    :data:`LEARNING_CHECK`, the four functions reached through ``calls`` (``verify``, ``time_budget``: see
+    :func:`run_sarsa`).
 
     Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK["threshold"]``.
     """
     centers, widths = learning_check_features()
     cfg = {k: LEARNING_CHECK[k] for k in ("alpha", "gamma", "epsilon", "max_steps", "max_total_steps")}
     return run_sarsa(calls, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
-                     rng_arg=rng_arg, verify=verify, **cfg)
+                     rng_arg=rng_arg, verify=verify, time_budget=time_budget, **cfg)
 
 
 def learning_check(

@@ -264,3 +264,26 @@ def test_plots_return_figures_with_the_right_content():
     steps = np.array([[300, 200, 150], [500, 250, 120]])
     fig = plots.plot_learning_curves({"x": steps}, band="std", reference=(140, "S&B"))
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), steps.mean(axis=0))
+
+
+def test_a_hopeless_pace_gives_up_early_with_the_numbers():
+    from rlcourse.mountain_car import LearningCheckError, _keep_pace
+
+    _keep_pace(4.9, 1, 1.0)          # the first 5 s are never judged
+    _keep_pace(6.0, 6_000, 80.0)     # 1 ms a step: a passing run fits
+    with pytest.raises(LearningCheckError, match=r"2 steps of the runs took 6 s; at this pace the 7000 steps a "
+                                                 r"passing run takes would need 21000 s \(the check has 80 s"):
+        _keep_pace(6.0, 2, 80.0)
+
+
+def test_ex1_q5_tells_a_flooding_learner_it_is_too_slow_long_before_its_time_limit(course, ex1_solution, tmp_path):
+    # q_values that prints a million lines a call answers right, at ~1 s a call: the check stops it within seconds
+    from conftest import with_answer, write_nb
+
+    from rlcourse.grading.engine import grade_notebook
+
+    flood = "def q_values(weights, phi):\n    for i in range(10**6):\n        print(i)\n    return weights @ phi"
+    nb = write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q2-answer", flood))
+    result = grade_notebook("ex1", nb, questions=["q5"], course=course, isolation="preferred")
+    q5 = result.questions[0]
+    assert q5.points == 0 and "far too slow to learn in time" in q5.message, q5.message

@@ -48,7 +48,7 @@ def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK["seeds"],
     A value the loop cannot use (wrong shape, not an action) fails the check with what came back."""
     try:
         return mc.learning_check_run(student_calls(student), wire.rng_ref, seeds, episodes,
-                                     verify=references_answer())
+                                     verify=references_answer(), time_budget=student.seconds_left())
     except mc.LearningCheckError as err:
         raise CheckFailed(f"the training loop stopped: {err}") from None
 
@@ -87,6 +87,9 @@ class LocalStudent:
         self.last_mutated = [i for i, (a, b) in enumerate(zip(args, before))
                              if b is not None and not (a.shape == b.shape and np.array_equal(a, b, equal_nan=True))]
         return wire.from_plain(wire.to_plain(value))
+
+    def seconds_left(self) -> float | None:
+        return None  # no time limit here
 
     def run(self, target: str, *args, **kwargs):
         import importlib

@@ -224,6 +224,10 @@ class StudentProcess:
 
     # -- what the checks use
 
+    def seconds_left(self) -> float:
+        """What is left of the question's time limit."""
+        return self.deadline - time.monotonic()
+
     def load(self, request: LoadRequest) -> None:
         answer = self._send({"op": "load", "cells": request.cells, "trusted_cells": request.trusted_cells,
                              "preload": request.preload})

@@ -11,10 +11,11 @@ The student's process only answers one call a move (:class:`StudentPieces`), the
 values under the new θ. One round trip is the least a move can cost: the next afterstates depend on the
 choice, the choice on θ after the update.
 
-Each value that comes back is compared with the reference on the same input before it is used
-(:func:`play_game`; V is recomputed here, the choice must be greedy for it), so the net is trained by the
-student's values, and a wrong one ends the check with a :class:`Disagreement` naming the function, the
-input, what was expected and what came back.
+Each value that comes back is compared with the reference on the same input (:func:`play_game`; V is
+recomputed here, the choice must be greedy for it), so the net is trained by the student's values, and a
+wrong one ends the check with a :class:`Disagreement` naming the function, the input, what was expected and
+what came back. The comparisons of a move's answer run while the student's process computes the next move
+(:meth:`~rlcourse.grading.sandbox.StudentProcess.run_overlapped`): the two processes use two cores.
 
 One move, with s the position before it and s' the chosen afterstate (on-line TD(λ), Tesauro 1995)::
 

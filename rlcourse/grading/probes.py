@@ -190,14 +190,26 @@ def recording_learner(learner: str, k: int) -> tuple[Callable, list[np.ndarray]]
 # Needs torch and rlcourse.dqn.core in the exercise's `preload` (QNetwork is built here, in the student's process).
 # They only drive the student's loss and return its raw outputs: the checks compare them in the checker.
 
-def _q_network(weights: list, obs_dim: int, n_actions: int):
-    """A :class:`rlcourse.dqn.core.QNetwork` (float32) with the given weight matrices and biases."""
+_TRAINING_NETS: dict = {}
+
+
+def _q_network(weights: list, obs_dim: int, n_actions: int, reuse: str | None = None):
+    """A :class:`rlcourse.dqn.core.QNetwork` (float32) with the given weight matrices and biases. ``reuse``: the
+    training loop's, kept under that name between calls and given the weights (building one, with its random
+    initialisation, costs a third of an update)."""
     import torch
 
     from rlcourse.dqn.core import QNetwork
 
     hidden = [np.shape(w)[0] for w in weights[0:-2:2]]
-    net = QNetwork(obs_dim, n_actions, hidden)
+    key = (reuse, obs_dim, n_actions, tuple(hidden))
+    net = _TRAINING_NETS.get(key) if reuse else None
+    if net is None:
+        net = QNetwork(obs_dim, n_actions, hidden)
+        if reuse:
+            _TRAINING_NETS[key] = net
+    net.zero_grad(set_to_none=True)
+    net.requires_grad_(True)
     with torch.no_grad():
         for p, value in zip(net.parameters(), weights):
             p.copy_(torch.as_tensor(np.asarray(value, dtype=np.float32)))
@@ -269,8 +281,8 @@ def dqn_loss_gradient(loss_fn: Callable, online_weights: list, target_weights: l
     from rlcourse.dqn.core import batch_to_torch
 
     obs_dim, n_actions = np.shape(online_weights[0])[1], np.shape(online_weights[-1])[0]
-    q_net = _q_network(online_weights, obs_dim, n_actions)
-    target_net = _q_network(target_weights, obs_dim, n_actions).requires_grad_(False)
+    q_net = _q_network(online_weights, obs_dim, n_actions, reuse="online")
+    target_net = _q_network(target_weights, obs_dim, n_actions, reuse="target").requires_grad_(False)
     loss = loss_fn(q_net, target_net, batch_to_torch(batch), gamma)
     value = _loss_value(loss)
     if loss.requires_grad:

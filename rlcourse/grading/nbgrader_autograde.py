@@ -17,11 +17,16 @@ from __future__ import annotations
 
 import textwrap
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from nbformat.notebooknode import NotebookNode, from_dict
 from nbgrader import utils
 from nbgrader.preprocessors import NbGraderPreprocessor
 from traitlets import Integer
+
+if TYPE_CHECKING:
+    from rlcourse.course import Exercise
+    from rlcourse.grading.engine import QuestionResult
 
 WIDTH = 88  # characters per line of a test cell's text: nbgrader's feedback HTML does not wrap <pre>
 
@@ -76,14 +81,31 @@ def engine_outputs(course_root: Path, assignment: str, notebook_id: str, submitt
     if Path(exercise.notebook).stem != notebook_id:
         raise CourseError(f"nbgrader notebook {notebook_id!r} of {assignment} is not the exercise's notebook "
                           f"{exercise.notebook}")
-    check_ids = {f"{exercise.id}-{q.id}-check": q for q in exercise.autograded}
     try:
         result = grade_notebook(exercise.id, submitted, hidden=True, jobs=jobs, course=course)
     except NotebookError as exc:  # the student reads this: their file's name, not the grader's path to it
-        reason = str(exc).replace(str(submitted), submitted.name)
-        return {gid: error_outputs(f"Question {q.id}: cannot be graded — {reason}") for gid, q in check_ids.items()}
-    by_id = {q.id: q for q in result.graded}
+        return check_outputs(exercise, str(exc).replace(str(submitted), submitted.name))
+    return check_outputs(exercise, result.graded)
+
+
+def check_outputs(exercise: Exercise, graded: list[QuestionResult] | str) -> dict[str, list[NotebookNode]]:
+    """The outputs of each of ``exercise``'s test cells (by grade_id): the engine's results of its autograded
+    questions, or, given why the notebook could not be graded, an error output saying so in every one."""
+    check_ids = {f"{exercise.id}-{q.id}-check": q for q in exercise.autograded}
+    if isinstance(graded, str):
+        return {gid: error_outputs(f"Question {q.id}: cannot be graded — {graded}") for gid, q in check_ids.items()}
+    by_id = {q.id: q for q in graded}
     return {gid: points_outputs(by_id[q.id]) for gid, q in check_ids.items()}
+
+
+def fill_test_cells(nb: NotebookNode, outputs: dict[str, list[NotebookNode]]) -> None:
+    """Give each test cell of ``nb`` its outputs from ``outputs``; one that is no question's check cell gets an
+    error output (0 points) saying so."""
+    for cell in nb.cells:
+        if cell.cell_type == "code" and utils.is_grade(cell) and not utils.is_solution(cell):
+            gid = cell.metadata.nbgrader["grade_id"]
+            cell.outputs = outputs.get(gid) or error_outputs(
+                f"test cell {gid} is not a question's check cell: the grading engine gives it no points")
 
 
 def _coursedir(node):
@@ -109,11 +131,6 @@ class EngineGrades(NbGraderPreprocessor):
         ids = resources["nbgrader"]
         coursedir = _coursedir(self)
         folder = coursedir.format_path(coursedir.submitted_directory, ids["student"], ids["assignment"])
-        outputs = engine_outputs(Path(coursedir.root), ids["assignment"], ids["notebook"],
-                                 Path(folder) / f"{ids['notebook']}.ipynb", jobs=self.jobs)
-        for cell in nb.cells:
-            if cell.cell_type == "code" and utils.is_grade(cell) and not utils.is_solution(cell):
-                gid = cell.metadata.nbgrader["grade_id"]
-                cell.outputs = outputs.get(gid) or error_outputs(
-                    f"test cell {gid} is not a question's check cell: the grading engine gives it no points")
+        fill_test_cells(nb, engine_outputs(Path(coursedir.root), ids["assignment"], ids["notebook"],
+                                           Path(folder) / f"{ids['notebook']}.ipynb", jobs=self.jobs))
         return nb, resources

@@ -75,7 +75,8 @@ def cmd_grade(args: argparse.Namespace) -> int:
     return grade_folder(args.exercise, Path(args.submissions), Path(args.out) if args.out else None,
                         jobs=args.jobs, force=args.force, progress=not args.no_progress,
                         gradebook=Path(args.gradebook) if args.gradebook else None,
-                        isolation="off" if args.no_isolation else "required")
+                        isolation="off" if args.no_isolation else "required",
+                        roster=Path(args.roster) if args.roster else None)
 
 
 def instructor_only(command: str) -> int | None:
@@ -212,8 +213,15 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--out", help="results folder (default: build/grades/EXERCISE)")
     g.add_argument("--jobs", type=int, default=1, help="submissions graded in parallel")
     g.add_argument("--force", action="store_true", help="regrade submissions that did not change")
-    g.add_argument("--gradebook", help="nbgrader work folder whose gradebook.db receives the points "
-                                       "(e.g. build/nbgrader)")
+    g.add_argument("--gradebook", metavar="WORK",
+                   help="nbgrader work folder (e.g. build/nbgrader) whose gradebook.db receives the points, "
+                        "and WORK/submitted/, WORK/autograded/ the notebooks, for grading the manual questions in "
+                        "formgrader; "
+                        "grades entered there are kept when this runs again")
+    g.add_argument("--roster", metavar="CSV",
+                   help="with --gradebook: the students' names for formgrader, from a CSV whose first line is "
+                        "id,first_name,last_name[,email] (id = the student's folder name); every student with "
+                        "a submission needs a line")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.add_argument("--no-isolation", action="store_true",
                    help="grade without the jail where it cannot be set up (recorded in every result; not for a "

@@ -6,7 +6,8 @@ Writes, under ``--out`` (default ``build/grades/exN``), each file atomically (a 
   ``grades.csv``          student, q1 … qk, total — ready for an LMS upload
   ``feedback/<student>.md``  per-question points, verdicts and messages (hidden checks by name and message only),
                           addressed to the student: what the student's code produced is quoted, never rendered
-and the points into nbgrader's gradebook (``--gradebook``).
+and, with ``--gradebook WORK``, nbgrader's gradebook ready for formgrader (:func:`write_gradebook`): the engine's
+points, the manual questions to grade by hand, the notebooks to grade them from, the names of a ``--roster``.
 
 Submissions are only read, as regular files (never through a symbolic link, never a FIFO or a device, at most
 :data:`~rlcourse.grading.notebook.MAX_NOTEBOOK_BYTES`), and graded from a private copy of the bytes read.
@@ -32,12 +33,16 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rlcourse.course import Course, Exercise
 from rlcourse.course import load as load_course
-from rlcourse.grading.engine import grade_notebook, isolation_problem
-from rlcourse.grading.notebook import NotebookError, check_belongs, parse_notebook, read_regular
+from rlcourse.grading.engine import CheckResult, QuestionResult, grade_notebook, isolation_problem
+from rlcourse.grading.notebook import NotebookError, check_belongs, grade_id, parse_notebook, read_regular
 from rlcourse.grading.report import one_line
+
+if TYPE_CHECKING:
+    from nbformat import NotebookNode
 
 LOOK_VERDICTS = ("error", "timeout", "memory")
 KEY_FILE = ".grader-key"
@@ -161,12 +166,13 @@ def take_submission(submissions: Path, student: str, ex: Exercise, private: Path
 
 # ---------------------------------------------------------------- the grader's own files
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename: a reader sees the
-    old file or the new one, never a part; a link planted at ``path`` is replaced, not followed."""
+def write_atomic(path: Path, text: str | bytes) -> None:
+    """Write ``text`` (or bytes) to ``path`` through a temporary file in the same folder and a rename: a reader
+    sees the old file or the new one, never a part; a link planted at ``path`` is replaced, not followed."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+        with (os.fdopen(fd, "wb") if isinstance(text, bytes) else
+              os.fdopen(fd, "w", encoding="utf-8", newline="")) as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
@@ -272,12 +278,17 @@ def needs_a_look(record: dict) -> str:
     return ", ".join(odd)
 
 
+def without_paths(text: str) -> str:
+    """``text`` without the grader's absolute paths: ``/a/b/c.py`` becomes ``…/c.py``."""
+    return _ABSOLUTE_PATH.sub(r"…/\1", text)
+
+
 def quoted(text: str, cap: int = TEXT_CAP) -> str:
     """``text`` (which may hold what a student's code produced) as one markdown code span: on one line, so it
     cannot start a header; literal, so no markdown in it takes effect; ``&``, ``<`` and ``>`` escaped, so no HTML
     in it takes effect even where the file is shown as HTML; at most ``cap`` characters; without the grader's
     absolute paths (``/a/b/c.py`` becomes ``…/c.py``)."""
-    flat = one_line(_ABSOLUTE_PATH.sub(r"…/\1", text))
+    flat = one_line(without_paths(text))
     if len(flat) > cap:
         flat = f"{flat[:cap]} … ({len(flat) - cap} more characters)"
     flat = html.escape(flat, quote=False)
@@ -316,8 +327,129 @@ def grades_csv(ex: Exercise, records: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Path) -> Path:
-    """Autograded points into nbgrader's gradebook (``work/gradebook.db``), the assignment created by nbgrader."""
+ROSTER_COLUMNS = ("id", "first_name", "last_name")  # and, optionally, "email"
+
+
+class RosterError(ValueError):
+    """A roster CSV that cannot be used, with what is wrong in it and where."""
+
+
+def read_roster(path: Path) -> dict[str, dict[str, str | None]]:
+    """The students of a roster CSV (columns ``id,first_name,last_name[,email]``, in any order): id -> the
+    names and email nbgrader's gradebook keeps. :class:`RosterError` names the line and what to change."""
+    try:
+        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's export may start with a byte-order mark
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RosterError(f"--roster {path}: cannot read it ({exc})") from None
+    rows = csv.reader(io.StringIO(text, newline=""))
+    header = [name.strip() for name in next(rows, [])]
+    allowed = (*ROSTER_COLUMNS, "email")
+    unknown = [name for name in header if name not in allowed]
+    missing = [name for name in ROSTER_COLUMNS if name not in header]
+    if unknown or missing or len(set(header)) < len(header):
+        raise RosterError(f"--roster {path}: its first line must name the columns {','.join(ROSTER_COLUMNS)}"
+                          f"[,email]; it reads {','.join(header) or '(nothing)'}"
+                          + (f" (unknown: {', '.join(unknown)})" if unknown else "")
+                          + (f" (missing: {', '.join(missing)})" if missing else ""))
+    students: dict[str, dict[str, str | None]] = {}
+    first_line: dict[str, int] = {}
+    for row in rows:
+        line = rows.line_num
+        if not any(field.strip() for field in row):
+            continue
+        if len(row) != len(header):
+            raise RosterError(f"--roster {path} line {line}: {len(row)} fields where the header names "
+                              f"{len(header)} ({','.join(header)})")
+        entry = {name: field.strip() or None for name, field in zip(header, row)}
+        sid = entry.pop("id")
+        if sid is None:
+            raise RosterError(f"--roster {path} line {line}: no id (the id is the name of the student's folder)")
+        if sid in students:
+            raise RosterError(f"--roster {path} line {line}: id {sid!r} again (first on line {first_line[sid]}); "
+                              "give each student one line")
+        students[sid], first_line[sid] = entry, line
+    return students
+
+
+def _grade_ids(ex: Exercise) -> dict[str, str]:
+    """question id -> the grade_id of its graded cell: the test cell, or a manual question's answer cell."""
+    return {q.id: f"{ex.id}-{q.id}-{'answer' if q.manual else 'check'}" for q in ex.questions}
+
+
+def _manual_answers(nb: dict, ex: Exercise) -> dict[str, str]:
+    """The source of each manual question's answer cell in ``nb`` (grade_id -> source)."""
+    wanted = {_grade_ids(ex)[q.id] for q in ex.questions if q.manual}
+    return {grade_id(c): "".join(c.get("source", "")) for c in nb.get("cells", []) if grade_id(c) in wanted}
+
+
+def _question_results(ex: Exercise, record: dict) -> list[QuestionResult]:
+    """The engine's results of the autograded questions, back from a result record."""
+    return [QuestionResult(q["id"], ex.question(q["id"]).label, q["points"], q["max_points"], q["verdict"],
+                           q["message"], checks=[CheckResult(**c) for c in q.get("checks", [])])
+            for q in record["questions"] if q["verdict"] != "manual"]
+
+
+def autograded_notebook(db_url: str, ex: Exercise, record: dict, submitted: Path) -> NotebookNode:
+    """What formgrader shows of one submission: the submitted notebook through nbgrader's own sanitizing steps
+    (as ``nbgrader autograde`` makes it: outputs cleared, so nothing the student's code printed is rendered in
+    the instructor's session; locked cells and the metadata of graded cells from the gradebook; deleted graded
+    cells put back), answer cells as submitted, each test cell showing the engine's lines and points."""
+    import nbformat
+    from nbgrader.preprocessors import (CheckCellMetadata, ClearOutput, DeduplicateIds, OverwriteCells,
+                                        OverwriteKernelspec)
+
+    from rlcourse.grading.nbgrader_autograde import check_outputs, fill_test_cells
+
+    nb = nbformat.reads(submitted.read_text(encoding="utf-8"), as_version=nbformat.NO_CONVERT)
+    resources = {"nbgrader": {"db_url": db_url, "assignment": ex.id, "notebook": Path(ex.notebook).stem,
+                              "student": record["student"]}}
+    for step in (ClearOutput(), DeduplicateIds(), OverwriteKernelspec(), OverwriteCells(add_missing_cells=True),
+                 CheckCellMetadata()):
+        nb, resources = step.preprocess(nb, resources)
+    graded = without_paths(record["error"]) if "error" in record else _question_results(ex, record)
+    fill_test_cells(nb, check_outputs(ex, graded))
+    return nb
+
+
+def _place_notebooks(work: Path, ex: Exercise, record: dict, copy: Path | None, db_url: str,
+                     notes: list[str]) -> tuple[dict[str, str] | None, dict[str, str] | None]:
+    """The bytes graded (``copy``) into nbgrader's ``work/submitted/<student>/<exercise>/`` (formgrader counts
+    these), what formgrader shows into ``work/autograded/…``; the manual answers shown before and now (None:
+    no notebook shown), a note in ``notes`` when formgrader cannot show this one."""
+    import nbformat
+
+    kept, shown = (work / step / record["student"] / ex.id / ex.notebook for step in ("submitted", "autograded"))
+    before = _manual_answers(json.loads(shown.read_text()), ex) if shown.is_file() else None
+    now = None
+    if copy is not None:
+        kept.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(kept, copy.read_bytes())
+        try:
+            nb = autograded_notebook(db_url, ex, record, copy)
+        except Exception as exc:  # one odd notebook must not cost the class its gradebook
+            notes.append(f"{record['student']}: formgrader cannot show this notebook ({one_line(repr(exc))}); "
+                         "its points are in the gradebook")
+        else:
+            shown.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(shown, nbformat.writes(nb))
+            now = _manual_answers(nb, ex)
+    # what was kept of an earlier submission must not stand for one that cannot be read or shown now
+    if copy is None:
+        kept.unlink(missing_ok=True)
+    if now is None:
+        shown.unlink(missing_ok=True)
+    return before, now
+
+
+def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Path, submitted: dict[str, Path],
+                    roster: dict[str, dict[str, str | None]] | None = None) -> tuple[Path, list[str]]:
+    """The results into nbgrader's gradebook (``work/gradebook.db``, the assignment created by nbgrader), ready
+    for formgrader: each submission with the engine's points on its test cells, its manual questions to grade
+    by hand, the bytes graded (``submitted``: student -> a private copy) in nbgrader's
+    ``work/submitted/<student>/<exercise>/`` and, as formgrader shows them, in ``work/autograded/…``, the
+    students' names from ``roster``. Grades entered by hand are kept; a manual question whose answer changed
+    is marked for grading again. Returns the gradebook and a note for each
+    notebook formgrader cannot show."""
     from nbgrader.api import Gradebook
 
     from rlcourse.build import generate
@@ -325,18 +457,29 @@ def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Pat
     work.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as release:
         generate(course, ex.id, Path(release), work=work)
-    notebook = Path(ex.notebook).stem
-    with Gradebook(f"sqlite:///{work / 'gradebook.db'}") as gb:
+    db_url = f"sqlite:///{work / 'gradebook.db'}"
+    notebook, gids, notes = Path(ex.notebook).stem, _grade_ids(ex), []
+    with Gradebook(db_url) as gb:
+        for sid, names in (roster or {}).items():
+            gb.update_or_create_student(sid, **names)
         for r in records:
-            gb.update_or_create_student(r["student"])
-            gb.update_or_create_submission(ex.id, r["student"])
-            points = {q["id"]: q["points"] for q in r["questions"] if q["verdict"] != "manual"}
-            for q in ex.autograded:
-                grade = gb.find_grade(f"{ex.id}-{q.id}-check", notebook, ex.id, r["student"])
-                grade.auto_score = points.get(q.id, 0.0)
-                grade.needs_manual_grade = False
+            student = r["student"]
+            if roster is None:
+                gb.update_or_create_student(student)  # names an instructor gave before are kept
+            with gb.db.no_autoflush:  # nbgrader builds the submission's rows before adding them: no half flush
+                gb.update_or_create_submission(ex.id, student)
+            before, now = _place_notebooks(work, ex, r, submitted.get(student), db_url, notes)
+            points = {q["id"]: q["points"] for q in r["questions"]}
+            for q in ex.questions:
+                grade = gb.find_grade(gids[q.id], notebook, ex.id, student)
+                if q.manual:
+                    changed = before is not None and before.get(gids[q.id]) != (now or {}).get(gids[q.id])
+                    grade.needs_manual_grade = grade.manual_score is None or changed
+                elif grade.auto_score != points.get(q.id, 0.0):
+                    grade.auto_score = points.get(q.id, 0.0)
+                    grade.needs_manual_grade = grade.manual_score is not None  # a hand override: look again
         gb.db.commit()
-    return work / "gradebook.db"
+    return work / "gradebook.db", notes
 
 
 # ---------------------------------------------------------------- the command
@@ -360,11 +503,30 @@ def _isolation_refusal(course: Course, isolation: str) -> str:
             "(every result then records \"isolated\": false)") if missing else ""
 
 
+def _roster_problem(roster: Path | None, gradebook: Path | None, students: list[str]
+                    ) -> tuple[dict[str, dict[str, str | None]] | None, str]:
+    """The roster's students, or why it cannot be used (empty when it can): every submitter must be in it."""
+    if roster is None:
+        return None, ""
+    if gradebook is None:
+        return None, "--roster gives the students' names in nbgrader's gradebook: pass --gradebook WORK too"
+    try:
+        known = read_roster(roster)
+    except RosterError as exc:
+        return None, str(exc)
+    strangers = [s for s in students if s not in known]
+    if strangers:
+        return None, (f"--roster {roster} has no line for {len(strangers)} student(s) with a submission: "
+                      f"{', '.join(strangers)}; "
+                      "add them (id = the name of the student's folder), or correct the folder names")
+    return known, ""
+
+
 def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, jobs: int = 1,
                  force: bool = False, gradebook: Path | None = None, progress: bool = True,
-                 isolation: str = "required") -> int:
+                 isolation: str = "required", roster: Path | None = None) -> int:
     """Grade every student folder of ``submissions``. 0: all graded; 1: some folders could not be taken (their
-    names); 2: ``submissions`` is not laid out as a class (nothing graded)."""
+    names); 2: ``submissions`` is not laid out as a class, or ``roster`` cannot be used (nothing graded)."""
     from tqdm.auto import tqdm
 
     course = load_course(check_notebooks=False)
@@ -374,21 +536,24 @@ def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, j
               f"{ex.notebook})", file=sys.stderr)
         return 2
     problem = layout_problem(submissions, ex)
+    students, refused = student_folders(submissions)
+    names, roster_problem = _roster_problem(roster, gradebook, students)
     out = out or course.root / "build" / "grades" / ex.id
-    problem = problem or _results_folder(out) or _isolation_refusal(course, isolation)
+    problem = problem or roster_problem or _results_folder(out) or _isolation_refusal(course, isolation)
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         return 2
     key, key_note = grader_secret(out)
     # a result graded without the jail is never reused for a grade of record, nor the other way round
     grader_sha = grader_key(course, ex) + ("" if isolation == "required" else "+no-isolation")
-    students, refused = student_folders(submissions)
     records: dict[str, dict] = {}
     unsigned: list[str] = []
     with tempfile.TemporaryDirectory(prefix="rlcourse-grade-") as private:
-        todo = []
+        todo, copies = [], {}
         for student in students:
             sub = take_submission(submissions, student, ex, Path(private))
+            if sub.copy is not None:
+                copies[student] = sub.copy
             old, note = (None, "") if force else cached_record(out, student, key, sub.sha256, grader_sha)
             if note:
                 unsigned.append(student)
@@ -407,10 +572,13 @@ def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, j
                 records[record["student"]] = record
                 write_atomic(out / f"{record['student']}.json", json.dumps(record, indent=1))
                 write_atomic(out / "feedback" / f"{record['student']}.md", feedback_markdown(record))
-    ordered = [records[s] for s in students]
-    write_atomic(out / "grades.csv", grades_csv(ex, ordered))
-    if gradebook is not None:
-        print(f"gradebook: {write_gradebook(course, ex, ordered, gradebook)}")
+        ordered = [records[s] for s in students]
+        write_atomic(out / "grades.csv", grades_csv(ex, ordered))
+        if gradebook is not None:  # while the private copies exist: formgrader shows the bytes graded
+            db, notes = write_gradebook(course, ex, ordered, gradebook, copies, names)
+            print(f"gradebook: {db}")
+            for note in notes:
+                print(f"gradebook: {note}")
     print(f"{len(ordered)} submissions: {len(todo)} graded, {len(ordered) - len(todo)} unchanged since the last "
           f"run; results in {out}")
     if key_note:

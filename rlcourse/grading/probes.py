@@ -193,25 +193,27 @@ def recording_learner(learner: str, k: int) -> tuple[Callable, list[np.ndarray]]
 _TRAINING_NETS: dict = {}
 
 
-def _q_network(weights: list, obs_dim: int, n_actions: int, reuse: str | None = None):
-    """A :class:`rlcourse.dqn.core.QNetwork` (float32) with the given weight matrices and biases. ``reuse``: the
-    training loop's, kept under that name between calls and given the weights (building one, with its random
-    initialisation, costs a third of an update)."""
+def _q_network(weights: list, obs_dim: int, n_actions: int, reuse: str | None = None, trainable: bool = True):
+    """A :class:`rlcourse.dqn.core.QNetwork` (float32) with the given weight matrices and biases, its parameters
+    requiring gradients if ``trainable``. ``reuse``: the training loop's, kept under that name between calls and
+    given the weights (building one, with its random initialisation, costs a third of an update; so does
+    walking its modules for the parameters each time)."""
     import torch
 
     from rlcourse.dqn.core import QNetwork
 
     hidden = [np.shape(w)[0] for w in weights[0:-2:2]]
     key = (reuse, obs_dim, n_actions, tuple(hidden))
-    net = _TRAINING_NETS.get(key) if reuse else None
+    net, params = _TRAINING_NETS.get(key, (None, None)) if reuse else (None, None)
     if net is None:
         net = QNetwork(obs_dim, n_actions, hidden)
+        params = list(net.parameters())
         if reuse:
-            _TRAINING_NETS[key] = net
-    net.zero_grad(set_to_none=True)
-    net.requires_grad_(True)
+            _TRAINING_NETS[key] = net, params
     with torch.no_grad():
-        for p, value in zip(net.parameters(), weights):
+        for p, value in zip(params, weights):
+            p.grad = None
+            p.requires_grad_(trainable)
             p.copy_(torch.as_tensor(np.asarray(value, dtype=np.float32)))
     return net
 
@@ -282,7 +284,7 @@ def dqn_loss_gradient(loss_fn: Callable, online_weights: list, target_weights: l
 
     obs_dim, n_actions = np.shape(online_weights[0])[1], np.shape(online_weights[-1])[0]
     q_net = _q_network(online_weights, obs_dim, n_actions, reuse="online")
-    target_net = _q_network(target_weights, obs_dim, n_actions, reuse="target").requires_grad_(False)
+    target_net = _q_network(target_weights, obs_dim, n_actions, reuse="target", trainable=False)
     loss = loss_fn(q_net, target_net, batch_to_torch(batch), gamma)
     value = _loss_value(loss)
     if loss.requires_grad:

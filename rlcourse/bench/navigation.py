@@ -13,6 +13,8 @@ Learning (full run only), with and without the ring:
 * the trial from which three consecutive trials take ≤ 1.5 × their shortest paths, with and without
   ring generalisation (median over seeds), on the same seed sets;
 * both again on 20 seeds that were not used to choose the defaults (seeds 20–39);
+* on seeds 0–9, both for the lecture's other ablations too (no alignment, few filters): lecture 06 plots these
+  runs, shipped in ``data/navigation/seed_runs.json`` (``rlcourse.navigation.seed_runs``);
 * the same latency ratio in the obstacle and office layouts (5 seeds each).
 """
 from __future__ import annotations
@@ -24,10 +26,10 @@ import numpy as np
 
 from rlcourse.bench import Figure
 from rlcourse.navigation import experiment as ne
-from rlcourse.navigation import gabor, view_cells, action_cells
+from rlcourse.navigation import gabor, view_cells, action_cells, seed_runs
 from rlcourse.navigation.env import PlaceCellArenaEnv
 
-SEEDS = range(10)
+SEEDS = seed_runs.SEEDS
 # The defaults were chosen on seeds 0-19 (sweeps over beta, alpha, gamma, SARSA vs Q); seeds 20-39 only checked the
 # chosen setting, they never compared settings.
 SEED_SETS = ((SEEDS, "seeds 0-9"), (range(10, 20), "seeds 10-19"), (range(20, 40), "seeds 20-39, held out"))
@@ -69,26 +71,31 @@ def run(quick: bool = False) -> list[Figure]:
     if quick:
         return figures
     for seeds, name in SEED_SETS:
-        ring = ne.run_seeds(config, seeds)
-        none = ne.run_seeds(ne.ablation(config, "no_ring"), seeds)
+        # seeds 0-9 also run the lecture's other ablations: lecture 06 plots these very runs (seed_runs.SHIPPED)
+        runs = seed_runs.run_conditions(config, seeds, ne.ABLATIONS if seeds is SEEDS else ("full", "no_ring"))
+        ring, none = runs["full"], runs["no_ring"]
         where = f"median of {len(seeds)} seeds, {name}"
-        ratio = float(np.median([ne.latency_ratio(r, learn=False) for r in ring]))
+        ratio = seed_runs.median(ring, "policy_ratio")
         figures.append(Figure(f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; "
                               f"{where})", ratio, "x", "<= 1.5",
                               "Stroesslin et al. 2005: navigation map after ~20 trials", ratio <= 1.5))
         if seeds is SEEDS:
             figures.append(Figure(f"the same while it goes on learning in those 10 trials ({where})",
-                                  float(np.median([ne.latency_ratio(r, learn=True) for r in ring])), "x", "",
-                                  "for comparison"))
-        with_ring, without = (float(np.median([ne.trials_to_criterion(r) for r in runs])) for runs in (ring, none))
+                                  seed_runs.median(ring, "learning_ratio"), "x", "", "for comparison"))
+        with_ring, without = (seed_runs.median(r, "trials_to_criterion") for r in (ring, none))
         figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation ({where})",
                               with_ring, "trials", "< without ring", "lecture: neighbouring actions learn too",
                               with_ring < without))
         figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation ({where})",
                               without, "trials", "", "ablation"))
+        for ablation in (name for name in runs if name not in ("full", "no_ring")):
+            figures.append(Figure(f"escape latency after 20 trials / shortest path, {ablation} ({where})",
+                                  seed_runs.median(runs[ablation], "policy_ratio"), "x", "", "ablation"))
+            figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, {ablation} ({where})",
+                                  seed_runs.median(runs[ablation], "trials_to_criterion"), "trials", "", "ablation"))
     for layout in ("obstacle", "office"):
-        results = ne.run_seeds(replace(config, layout=layout), LAYOUT_SEEDS)
-        value = float(np.median([ne.latency_ratio(r, learn=False) for r in results]))
+        results = seed_runs.run_conditions(replace(config, layout=layout), LAYOUT_SEEDS, ("full",))["full"]
         figures.append(Figure(f"escape latency after 20 trials / shortest path, {layout} layout (median of 5 seeds)",
-                              value, "x", "", "lecture: office environment (Sheynikhovich et al. 2009)"))
+                              seed_runs.median(results, "policy_ratio"), "x", "",
+                              "lecture: office environment (Sheynikhovich et al. 2009)"))
     return figures

@@ -41,7 +41,7 @@ def notebook_to_check(exercise: Exercise, given: str | None) -> tuple[Path, str]
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from rlcourse.grading.engine import grade_notebook
+    from rlcourse.grading.engine import check_jobs, grade_notebook
     from rlcourse.grading.report import exercise_report, progress_lines
 
     course = load_course(check_notebooks=False)
@@ -53,7 +53,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     print(first_line, file=sys.stderr if args.json else sys.stdout, flush=True)
     try:
         with progress_lines(args.exercise, sys.stderr) as progress:
-            result = grade_notebook(args.exercise, path, hidden=args.hidden, jobs=args.jobs,
+            result = grade_notebook(args.exercise, path, hidden=args.hidden, jobs=args.jobs or check_jobs(),
                                     questions=args.question, course=course, isolation="preferred",
                                     progress=progress)
     except NotebookError as exc:
@@ -204,7 +204,8 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--question", nargs="+", metavar="QUESTION", help="only these questions (e.g. q2)")
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.add_argument("--hidden", action="store_true", help="include hidden checks (instructors)")
-    c.add_argument("--jobs", type=int, default=1, help="questions graded in parallel")
+    c.add_argument("--jobs", type=int, default=None,
+                   help="questions graded in parallel (default: 2 where the machine has 2 cores, else 1)")
     c.set_defaults(fn=cmd_check)
 
     g = sub.add_parser("grade", help="grade SUBMISSIONS/<student>/EXERCISE.ipynb with public and hidden checks")

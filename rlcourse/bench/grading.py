@@ -14,7 +14,7 @@ import numpy as np
 
 from rlcourse.bench import Figure
 from rlcourse.course import load as load_course
-from rlcourse.grading.engine import grade_notebook
+from rlcourse.grading.engine import check_jobs, grade_notebook
 from rlcourse.grading.sandbox import Limits, LoadRequest, StudentProcess
 from rlcourse.studentlib import student_library
 
@@ -68,10 +68,11 @@ def run(quick: bool = False) -> list[Figure]:
     figures = isolation_figures(quick)
     for ex in course.exercises[:1] if quick else course.exercises:
         start = time.perf_counter()
-        result = grade_notebook(ex.id, ex.source, course=course,
+        result = grade_notebook(ex.id, ex.source, course=course, jobs=check_jobs(),
                                 questions=[ex.autograded[0].id] if quick else None)
         seconds = time.perf_counter() - start
         figures.append(Figure(f"rlcourse check {ex.id} on the solution ({result.score:g}/{result.max_score:g}, "
                               f"load {os.getloadavg()[0]:.1f})", seconds, "s", f"<= {CHECK_GOAL_SECONDS:g}",
-                              "issue 13 goal", seconds <= CHECK_GOAL_SECONDS))
+                              f"issue 13 goal; --jobs {check_jobs()}, rlcourse check's default here",
+                              seconds <= CHECK_GOAL_SECONDS))
     return figures

@@ -8,6 +8,7 @@ and compare in this one. A question's crash, timeout or memory blow-up costs tha
 from __future__ import annotations
 
 import importlib.util
+import os
 import re
 import sys
 from concurrent.futures import ThreadPoolExecutor, as_completed
@@ -229,6 +230,12 @@ def isolation_problem(course: Course | None = None) -> str | None:
     except StudentError as err:
         return err.message
     return None
+
+
+def check_jobs() -> int:
+    """Questions `rlcourse check` grades at once: two where there are two cores, so that a learning question
+    (minutes of one core) runs beside the quick ones."""
+    return min(2, os.cpu_count() or 1)
 
 
 Progress = Callable[[QuestionResult, int, int], None]  # a finished question, how many are done, of how many

@@ -52,7 +52,7 @@ def test_quoted_figure_matches_the_committed_benchmark(quote):
     assert quote["value"] in quote["text"]
     measured = figure(quote["benchmark"], quote["figure"])
     if quote.get("in_reference"):  # a detail the benchmark prints beside the value, e.g. a confidence interval
-        assert quote["value"] in measured["reference"], (quote["value"], measured["reference"])
+        assert quote["value"].replace("−", "-") in measured["reference"], (quote["value"], measured["reference"])
         return
     quoted = Decimal(quote["value"].replace("−", "-").replace(" ", ""))  # "9 000" and a typographic minus
     step = Decimal(1).scaleb(quoted.as_tuple().exponent)  # the quote's last digit: 1.46 -> 0.01, 18 -> 1

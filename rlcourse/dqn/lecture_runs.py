@@ -34,13 +34,13 @@ def specs() -> dict[str, tuple[DQNConfig, tuple[int, ...], dict]]:
     return groups
 
 
-def compute(groups=None, progress: bool = False) -> dict[str, list[TrainResult]]:
-    """Train the runs of ``groups`` (default: all of :func:`specs`), one torch thread (as the file was made)."""
+def compute(progress: bool = False) -> dict[str, list[TrainResult]]:
+    """Train every run of :func:`specs`, with one torch thread (as the shipped file was made)."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         return {name: [train_dqn(config, seed, progress=progress, **kwargs) for seed in seeds]
-                for name, (config, seeds, kwargs) in specs().items() if groups is None or name in groups}
+                for name, (config, seeds, kwargs) in specs().items()}
     finally:
         torch.set_num_threads(threads)
 

@@ -30,6 +30,7 @@ import numpy as np
 
 Learner = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 MAX_BITS = 4  # 2^(2^5) = 4 294 967 296 functions would not fit in memory
+ABSTAIN = 2  # a learner's "don't know": never a label, so never right (the theorem's ½ is for labels only)
 
 
 def batched(learner: Learner) -> Learner:
@@ -158,8 +159,8 @@ def predictions_per_function(
     else:
         test_pred = np.stack([np.asarray(learner(train_x, y, test_x)) for y in labelings])
     test_pred = test_pred.reshape(len(labelings), len(test_idx))
-    if not np.isin(test_pred, (0, 1)).all():
-        raise ValueError("a learner must predict labels 0 or 1")
+    if not np.isin(test_pred, (0, 1, ABSTAIN)).all():
+        raise ValueError(f"a learner must predict a label 0 or 1, or {ABSTAIN} where it abstains")
     predictions = functions.copy()
     predictions[:, test_idx] = test_pred.astype(np.uint8)[which]
     return predictions, mask
@@ -219,6 +220,15 @@ def majority_learner(train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarra
     ones = train_y.sum(axis=1)
     label = (2 * ones > train_y.shape[1]).astype(np.uint8)
     return np.repeat(label[:, None], len(test_x), axis=1)
+
+
+@batched
+def abstaining_learner(train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray) -> np.ndarray:
+    """The majority vote, but "don't know" (2, never a label) on the inputs whose last bit is 1: wrong on
+    those for every function, so its average is ½ × the share of test inputs it answers, not ½ (the theorem
+    speaks of learners that predict labels)."""
+    guess = majority_learner(train_x, train_y, test_x)
+    return np.where(np.asarray(test_x)[:, -1] == 1, ABSTAIN, guess).astype(np.uint8)
 
 
 def _hamming(a: np.ndarray, b: np.ndarray) -> np.ndarray:

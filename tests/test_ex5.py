@@ -30,7 +30,9 @@ def _public():
 @pytest.mark.parametrize("name", LEARNERS)
 def test_the_recording_learner_sees_every_labeling_of_the_library_average(name):
     learner, shown = probes.recording_learner(name, 4)
-    assert nfl.nfl_average(learner, 3, [0, 1, 2, 4]) == Fraction(1, 2)
+    # the theorem's 1/2 for learners that predict labels; the abstaining ones answer on 1 and 0 of the 4 test inputs
+    want = {"abstaining": Fraction(1, 8), "never right": Fraction(0)}.get(name, Fraction(1, 2))
+    assert nfl.nfl_average(learner, 3, [0, 1, 2, 4]) == want
     assert len(shown) == 2**4   # the library calls once per training labeling
     assert _public().distinct_labelings(np.array(shown), 4) == 2**4
 

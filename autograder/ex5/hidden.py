@@ -131,9 +131,9 @@ def _nfl(student, learner, n_bits, train_inputs):
     _public.expect_nfl(student, learner, n_bits, train_inputs, exact_type=True)
 
 
-@check("q5", "n = 4: all 65 536 functions, the majority learner", weight=2)
+@check("q5", "n = 4: all 65 536 functions, a learner abstaining on half the inputs", weight=2)
 def hidden_nfl_four_bits(student):
-    _nfl(student, "majority", 4, [0, 1, 2, 4, 8, 7, 11, 13, 14, 15])
+    _nfl(student, "abstaining", 4, [0, 1, 2, 4, 8, 7, 11, 13, 14, 15])
 
 
 @check("q5", "contrarian n = 2 with one training input; an MLP on n = 3; constant 1")
@@ -141,6 +141,12 @@ def hidden_nfl_other_learners(student):
     _nfl(student, "contrarian", 2, [1])
     _nfl(student, "mlp", 3, [0, 7])
     _nfl(student, "constant 1", 3, [6, 1, 3])
+
+
+@check("q5", "a learner whose predictions (2) are never a label: the average is 0, not 1/2")
+def hidden_nfl_never_right(student):
+    # the theorem's 1/2 holds for learners that predict labels; returning 1/2 without scoring is not the average
+    _nfl(student, "never right", 3, [0, 1, 2, 4])
 
 
 # ---------------------------------------------------------------- q6

@@ -192,7 +192,7 @@ def expect_nfl(student, learner, n_bits, train_inputs, hint="", exact_type=False
            hint="sum Fractions (start from Fraction(0)), not floats, and divide by the number of functions")
 
 
-@check("q5", "constant-0 learner, n = 3, the lecture's training set", weight=2)
+@check("q5", "constant-0 learner, n = 3, the lecture's training set")
 def nfl_constant(student):
     expect_nfl(student, "constant 0", 3, [0, 1, 2, 4],
                hint="all 256 functions of 3 bits: range(2 ** 2 ** 3), not range(2 ** 3) and not one fewer; on each, "
@@ -202,6 +202,13 @@ def nfl_constant(student):
 @check("q5", "nearest-neighbour learner, n = 3")
 def nfl_nearest(student):
     expect_nfl(student, "nearest neighbour", 3, [0, 3, 5])
+
+
+@check("q5", "a learner that abstains (predicts 2, never a label) where the last bit is 1", weight=2)
+def nfl_abstaining(student):
+    expect_nfl(student, "abstaining", 3, [0, 1, 2, 4],
+               hint="score each prediction against the function's label (prediction == f(x)): an abstention "
+                    "(2) is never right, so this learner averages below 1/2; compute the average, do not assume it")
 
 
 @check("q5", "returns an exact Fraction (and the right one)")

@@ -150,7 +150,9 @@ def nfl_learners() -> dict[str, Callable]:
 
     return {"constant 0": nfl.constant_learner(0), "constant 1": nfl.constant_learner(1),
             "majority": nfl.majority_learner, "nearest neighbour": nfl.nearest_neighbour_learner,
-            "contrarian": nfl.contrarian_learner, "mlp": nfl.mlp_learner(hidden=4, steps=100)}
+            "contrarian": nfl.contrarian_learner, "mlp": nfl.mlp_learner(hidden=4, steps=100),
+            # 2 is no label: their averages are 1/2 x the share of inputs they answer, not the theorem's 1/2
+            "abstaining": nfl.abstaining_learner, "never right": nfl.constant_learner(2)}
 
 
 def plain_nfl_learner(name: str) -> Callable:

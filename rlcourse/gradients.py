@@ -267,8 +267,8 @@ def fixed_point(mrp: LinearMRP, kind: GradientKind = "semi") -> np.ndarray:
     full:    least squares of √(d(s) P(s,s')) [R + (γ x(s') − x(s)) w];
     bellman: least squares of √d(s) [r̄(s) + (γ P X − X)(s) w].
     """
-    x, p, d, gamma = mrp.features, mrp.transitions, mrp.weighting, mrp.gamma
-    r_bar = (p * mrp.rewards).sum(axis=1)
+    x, p, d = mrp.features, mrp.transitions, mrp.weighting  # (not expected_gradient's line: that one is withheld)
+    gamma, r_bar = mrp.gamma, (p * mrp.rewards).sum(axis=1)
     if kind == "semi":
         a = x.T @ (d[:, None] * (x - gamma * p @ x))
         return np.linalg.lstsq(a, x.T @ (d * r_bar), rcond=None)[0]

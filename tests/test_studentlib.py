@@ -282,6 +282,17 @@ TWINS = {
         got = [shift, float(np.linalg.norm(np.roll(view, shift, axis=0) - stored))]
         squared = [((np.roll(view, s, axis=0) - stored) ** 2).sum() for s in range(12)]
         want = [int(np.argmin(squared)), float(np.sqrt(min(squared)))]""",
+    "the expectation over a one-transition chain (ex2 q1-q3, ex1 q4)": """
+        from rlcourse.gradients import LinearMRP, expected_gradient
+        x = np.zeros((2, 12))
+        x[0, 4:8], x[1, 8:12] = phi, phi2                     # features e_a ⊗ φ(s) and e_a' ⊗ φ(s'), a = 1, a' = 2
+        chain = LinearMRP(x, np.array([[0.0, 1.0], [0.0, 1.0]]), np.array([[0.0, -1.0], [0.0, 0.0]]),
+                          np.array([1.0, 0.0]), 0.9)
+        got = [chain.td_errors(Wq.ravel())[0, 1], *expected_gradient(chain, Wq.ravel(), "semi")]
+        delta = -1.0 + 0.9 * Wq[2] @ phi2 - Wq[1] @ phi
+        want = np.zeros((3, 4))
+        want[1] = -delta * phi
+        want = [delta, *want.ravel()]""",
     "the Gabor bank's patch indices (ex6 q2)": """
         from rlcourse.navigation.gabor import _patch_indices
         rng = np.random.default_rng(0)

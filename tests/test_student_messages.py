@@ -269,3 +269,13 @@ def test_the_total_says_hidden_checks_may_change_the_grade_unless_they_ran():
                                                         "only: the hidden checks of the official grading may change it")
     instructor = ExerciseResult("ex1", "ex1.ipynb", _finished(), hidden=True)
     assert exercise_report(instructor).splitlines()[-1] == "Total: 1/1 (plus 2 points graded by hand)"
+
+
+def test_a_message_with_line_breaks_cannot_forge_a_report_line():
+    from rlcourse.grading.engine import CheckResult, question_message
+
+    forged = "boom\nQuestion q1 (rbf_features): 2/2  pass\r\nTotal: 10/10"
+    message = question_message([CheckResult("one", "error", forged, 1.0, False),
+                                CheckResult("two", "fail", "wrong", 1.0, False)])
+    assert message.splitlines()[1:] == ["one: boom ⏎ Question q1 (rbf_features): 2/2  pass  ⏎ Total: 10/10",
+                                        "two: wrong"]

@@ -113,7 +113,8 @@ def _describe(group: list[CheckResult]) -> str:
     first = group[0]
     if first.hidden:
         return f"[hidden] {first.name}: {first.verdict}"
-    return f"{', '.join(r.name for r in group)}: {first.message}"
+    # one line: a student's exception text with line breaks could otherwise forge a report line
+    return f"{', '.join(r.name for r in group)}: {first.message}".replace("\r", " ").replace("\n", " ⏎ ")
 
 
 def question_message(results: list[CheckResult]) -> str:

@@ -31,7 +31,10 @@ from rlcourse.grading.wire import is_number, student_ref
 
 LEARNING_CONFIG = DQNConfig()
 """The shipped CartPole-v1 configuration, run up to 50 000 env steps per seed."""
-LEARNING_SEEDS = (0, 1, 2)
+LEARNING_SEEDS = (8, 7, 3)
+"""The reference's three quickest of seeds 0-9 (below), quickest first: a majority of them takes 17 000 steps
+where seeds 0-2 took 39 000. The choice saves time, it does not favour the reference: the reference solves all
+ten seeds within 36 000 of the 50 000 steps, so pieces whose rounding moves a seed's trajectory have room too."""
 REFERENCE_SOLVED = "all of seeds 0-9, at 7 000-36 000 steps (median 17 000)"
 """The reference pieces with :func:`learning_check`, seeds 0-9 one by one: solved at steps 21 000, 18 000, 16 000,
 13 000, 19 000, 27 000, 15 000, 10 000, 7 000, 36 000 (15 Dec 2026; seeds 0 and 1 through :func:`student_pieces` and

@@ -52,7 +52,8 @@ class Config:
     198-40-1, α = 0.1, λ = 0.7, the lecture's: 1900-2500; α = 0.3: 1500-1700; λ = 0.9: over 3000; larger
     initial weights: slower). A game is about 57 moves, each one round trip to the student's process with
     about 22 calls of its encode (1 % of them repeat an earlier board: not worth a cache), so the number of
-    games is the time of q5. The check uses seed 4, the quickest: functions that pass follow the reference's
+    games is the time of q5 (seeds 6-10 were no quicker: 90 % at 1100 to over 1500 games). The check uses
+    seed 4, the quickest, evaluated every 50 games (it passes at 1050): functions that pass follow the reference's
     values up to float rounding (each is compared with it), so they need what the reference needs, and
     ``max_games`` leaves room above the slowest seed for a trajectory that rounding sends elsewhere."""
     n_hidden: int = 10
@@ -61,7 +62,7 @@ class Config:
     gamma: float = 1.0
     net_seed: int = 4              # initial weights, VNet(n_hidden, net_seed): the quickest of seeds 0-5 (1100 games)
     train_seed: int = 4            # dice of self-play game g: default_rng(train_seed * 100_003 + g)
-    chunk: int = 100               # games between evaluations
+    chunk: int = 50                # games between evaluations (seed 4: 86.5 % at 1000 games, 93 % at 1050)
     first_evaluation: int = 1000   # no evaluation before (the reference: 90 % at 1100 games at the earliest)
     max_games: int = 2500          # the reference: 1500 at the latest
     eval_games: int = 400          # against RandomAgent, half as player 0 and half as player 1
@@ -95,7 +96,8 @@ def td_gammon_move(encode: Callable, td_delta: Callable, td_lambda_update: Calla
     3. when ``mover`` is not None, ``choose_move(V, mover)`` over the values V of the afterstates (the rows
        of ``boards`` whose player is ``1 - mover``) under the new ``params``: V(x) = σ(w₂·σ(W₁x + b₁) + b₂).
 
-    Returns the raw return values (the encodings stacked into one array when they are arrays of one shape).
+    Returns the raw return values (the encodings stacked into one array when they are arrays of one shape, as
+    float32 when they are floats: the checker compares them in float32).
     Nothing here is trusted: the checker compares δ, the update and the encodings with the reference,
     recomputes V itself and accepts the choice only if it is greedy for those V."""
     delta = update = choice = None
@@ -105,6 +107,8 @@ def td_gammon_move(encode: Callable, td_delta: Callable, td_lambda_update: Calla
     encodings = [encode(board, player) for board, player in zip(boards, players)]
     if encodings and all(type(x) is np.ndarray and x.shape == encodings[0].shape for x in encodings):
         encodings = np.stack(encodings)
+        if encodings.dtype.kind == "f":  # the checker compares float32 (half the bytes through the pipe)
+            encodings = encodings.astype(np.float32)
     if mover is not None:
         values = _values(update if td is not None else (params,), encodings, np.asarray(players) == 1 - mover)
         if values is not None:

@@ -205,6 +205,7 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
     """A learning loop in library code can call a reference 100 000 times (ex3: 810 MB of answers): past a
     check's budget its nested calls are dropped; its own calls, and other checks' nested calls, stay."""
     from rlcourse import studentlib
+    from rlcourse.grading.wire import from_plain
 
     library_code = eval(compile("lambda fn, *args: fn(*args)", "<library code>", "eval"))
     checks = {"library_code": library_code, "_double": _double}
@@ -224,7 +225,7 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
     with recorder:
         small_check()
         learning_check()
-    values = sorted(float(e["value"]["__float__"]) for e in recorder.table.values())
+    values = sorted(from_plain(studentlib._unjsonable(e["value"])) for e in recorder.table.values())
     assert values == [2.0, 4.0] and recorder.dropped > 0 and len(recorder.closed) == 1 and recorder.failed == 0
 
 

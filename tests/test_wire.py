@@ -49,3 +49,11 @@ def test_a_huge_header_is_refused_before_it_is_parsed():
         wire.loads(frame)
     big = wire.loads(wire.dumps({"value": wire.to_plain(np.zeros(2_000_000))}))  # the same data as an array
     assert wire.from_plain(big["value"]).shape == (2_000_000,)
+
+
+@pytest.mark.parametrize("data", [{"__int__": "9" * 5000}, {"__fraction__": ["1" * 5000, "3"]},
+                                  {"__fraction__": ["1", "0"]}, {"__int__": ["1"]}, {"__fraction__": [1]}])
+def test_a_number_that_cannot_be_read_is_the_senders_error(data):
+    # the third review: a 301 030-digit Fraction sent by a student made the check report "the check itself failed"
+    with pytest.raises(wire.WireError, match="a number that cannot be read"):
+        wire.from_plain(data)

@@ -101,16 +101,25 @@ def from_plain(data: Any, token: Callable[[dict], Any] | None = None) -> Any:
             return tuple(from_plain(x, token) for x in data["__tuple__"])
         if "__dict__" in data:
             return {k: from_plain(v, token) for k, v in data["__dict__"].items()}
-        if "__int__" in data:
-            return int(data["__int__"])
-        if "__fraction__" in data:
-            num, den = data["__fraction__"]
-            return Fraction(int(num), int(den))
+        if "__int__" in data or "__fraction__" in data:
+            return _exact_number(data)
         if token is not None and data.keys() & TOKENS:
             return token(data)
     elif data is None or kind is bool or kind is int or kind is float or kind is str:
         return data
     raise WireError(_describe(data))
+
+
+def _exact_number(data: dict) -> int | Fraction:
+    """A big int or a Fraction from its decimal digits; one too long to read (Python's limit on converting
+    digits, 4300 by default) or malformed is the sender's error, not the reader's."""
+    try:
+        if "__int__" in data:
+            return int(data["__int__"])
+        num, den = data["__fraction__"]
+        return Fraction(int(num), int(den))
+    except (TypeError, ValueError, ZeroDivisionError) as exc:
+        raise WireError(f"a number that cannot be read ({str(exc)[:80]})") from None
 
 
 TOKENS = {"__student__", "__rng__", "__object__", "__callback__"}

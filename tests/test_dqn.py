@@ -26,12 +26,7 @@ from rlcourse.plots.dqn import (plot_overestimation_toy, plot_q_estimates,  # no
                                 plot_return_curves)
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    old = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(old)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _push_numbered(buffer, n, start=0):

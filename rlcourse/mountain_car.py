@@ -3,8 +3,8 @@
 Two ways to run SARSA on Mountain Car:
 
 * :func:`run_sarsa` — SARSA(0) on real gymnasium envs (``MountainCar-v0``), one run per seed stepped
-  together, with ex1's four functions reached through batches of calls (:data:`Calls`): here
-  (:func:`local_calls`) or in the student's process, so that the loop, the envs, their random streams and
+  together, with ex1's four functions reached through batches of steps (:data:`Steps`): here
+  (:func:`local_steps`) or in the student's process, so that the loop, the envs, their random streams and
   the statistic stay in the grader's. The exercise's learning question: :func:`learning_check`,
   configured by :data:`LEARNING_CHECK`.
 * :func:`train_sarsa_lambda` / :func:`learning_curves` — SARSA(λ) for R independent runs at once on
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import partial
 from typing import Callable
 
 import gymnasium as gym
@@ -97,27 +98,24 @@ def make_env(max_episode_steps: int | None = None) -> gym.Env:
 # SARSA(0) with ex1's four functions, several seeds stepped together (exercise ex1, q5)
 # ----------------------------------------------------------------------------------------------------------
 
-#: ``calls(requests, common) -> values``: the values of a batch of calls ``(function name, arguments)``, in
-#: order, where an argument ``probes.chain_value(k)`` stands for the value of call k of the same batch and
-#: ``probes.chain_common(j)`` for ``common[j]`` (see :func:`rlcourse.grading.probes.call_chain`).
-#: :func:`local_calls` makes one from Python functions; the grader's (``rlcourse.grading.harness_ex1``) sends
-#: each batch to the student's process in one message, so the loop below, the environments, their random
-#: streams and the statistic stay in the grader's process while the student's functions run in theirs, and
-#: every value they return comes back to be checked.
-Calls = Callable[[list, list], list]
+#: ``steps(obs, weights, updates, phi, action, reward, terminated, seeds, centers, widths, epsilon, alpha,
+#: gamma) -> values``: the four functions' values for a batch of steps, as
+#: :func:`rlcourse.grading.probes.sarsa_steps` computes them (its arguments after the four functions).
+#: :func:`local_steps` calls them here; the grader's (``rlcourse.grading.harness_ex1``) sends each batch to the
+#: student's process in one message, so the loop below, the environments, their random streams and the
+#: statistic stay in the grader's process while the student's functions run in theirs, and every value they
+#: return comes back to be checked.
+Steps = Callable[..., list]
 
 
 class LearningCheckError(ValueError):
     """One of the four functions returned what the training loop cannot use (says which, what, on which input)."""
 
 
-def local_calls(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable,
-                sarsa_update: Callable) -> Calls:
-    """:data:`Calls` that call the four functions here, in this process."""
-    functions = {"rbf_features": rbf_features, "q_values": q_values, "epsilon_greedy": epsilon_greedy,
-                 "sarsa_update": sarsa_update}
-    return lambda requests, common: _probes.call_chain([(functions[name], args) for name, args in requests],
-                                                       common)
+def local_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable,
+                sarsa_update: Callable) -> Steps:
+    """:data:`Steps` that call the four functions here, in this process."""
+    return partial(_probes.sarsa_steps, rbf_features, q_values, epsilon_greedy, sarsa_update)
 
 
 def real_array(value, shape: tuple, what: str, error: type[Exception] = LearningCheckError) -> np.ndarray:
@@ -149,7 +147,7 @@ def _action(value, n_actions: int, what: str) -> int:
 class _Run:
     """One seed's training run: its env, its agent's random stream, and where it is in its loop."""
     env: gym.Env
-    rng: np.random.Generator         # the agent's stream: one fresh Generator for each epsilon_greedy call
+    rng: np.random.Generator         # the agent's stream: it seeds a fresh Generator for each epsilon_greedy call
     weights: np.ndarray
     start: np.ndarray                # the weights when the episode began
     obs: np.ndarray                  # the observation whose features come next
@@ -163,8 +161,18 @@ class _Run:
     total: int = 0                   # steps of the run
 
 
+@dataclass(frozen=True)
+class _Problem:
+    centers: np.ndarray
+    widths: np.ndarray
+    alpha: float
+    gamma: float
+    epsilon: float
+    budget: int | None               # max_total_steps
+
+
 def run_sarsa(
-    calls: Calls,
+    steps_fn: Steps,
     *,
     seeds: tuple[int, ...],
     episodes: int,
@@ -175,36 +183,33 @@ def run_sarsa(
     epsilon: float = 0.0,
     max_steps: int = 10_000,
     max_total_steps: int | None = None,
-    rng_arg: Callable[[int], object] = np.random.default_rng,
     verify: bool = False,
     time_budget: float | None = None,
 ) -> np.ndarray:
     """Semi-gradient SARSA(0) on gymnasium's ``MountainCar-v0``, one run per seed; steps per episode
     (len(seeds), episodes).
 
-    ``time_budget`` (s, the grader's): give up, with :class:`LearningCheckError`, once the pace so far
-    would need more than twice that for the :data:`LEARNING_CHECK` ``reference_steps`` a passing run takes (a
-    function printing a million lines per call is told so in seconds, not at the question's time limit).
-
-    ``verify`` (the grader's run): every value is compared with the library's reference on the same inputs
-    before the loop uses it, and the action must be greedy for the Q-values (ε = 0): a run is then the
-    reference's run or it stops with :class:`LearningCheckError` naming the function — returned values that
-    merely have the right shape (a hand-coded controller behind the student's functions) cannot drive the car.
-
     Per step of a run: φ' = rbf_features(s', centers, widths); a' = epsilon_greedy(q_values(w, φ'), ε, rng);
     w ← sarsa_update(w, φ, a, r, φ', a', terminated, α, γ). Weights start at 0 (optimistic for reward −1).
-    The runs are stepped together: one batch of :data:`Calls` is one step of every run (those four calls,
-    chained), and each value is checked here before the run goes on.
     An episode ends when the env terminates, or after ``max_steps`` steps (counted ``max_steps``). If the
     Q-values or the updated weights are not finite (a diverging learner), that run stops: the episode and all
     later ones count ``max_steps``. So do the episodes after one whose updates left the weights as they were
     (nothing learnt: every correct update changes them, δ = −1 at the first step), and those of a run out of
     its ``max_total_steps`` steps (a budget: a learner far slower than the reference is not waited for).
-    ``seed`` seeds the env's first reset and the agent's stream, from which each epsilon_greedy call gets a
-    fresh Generator, ``rng_arg(s)`` for the next draw s of the stream: ``numpy.random.default_rng`` here,
-    ``wire.rng_ref`` (the Generator built in the student's process) for the grader.
+    ``seed`` seeds the env's first reset and the agent's stream; each epsilon_greedy call gets a fresh
+    ``numpy.random.default_rng(s)``, s the stream's next draw, built where the functions run.
     Raises :class:`LearningCheckError` when a function returns a value of the wrong kind or shape.
+
+    Unverified (the preview), the runs are stepped together with the functions' own values: one batch of
+    :data:`Steps` is one step of every live run. ``verify`` (the grader's run, ε = 0 only): the runs are the
+    references' runs and every value of the functions must be theirs (:func:`_verified_runs`); returned values
+    that merely have the right shape (a hand-coded controller behind the student's functions) cannot drive
+    the car. ``time_budget`` (s, the grader's): give up, with :class:`LearningCheckError`, once the pace so
+    far would need more than twice that for the :data:`LEARNING_CHECK` ``reference_steps`` a passing run
+    takes (a function printing a million lines per call is told so in seconds, not at the time limit).
     """
+    if verify and epsilon != 0:
+        raise ValueError("a verified run needs epsilon = 0 (its greedy actions are known in advance)")
     runs = []
     for seed in seeds:
         env = make_env(max_episode_steps=max_steps)
@@ -212,30 +217,108 @@ def run_sarsa(
         runs.append(_Run(env, np.random.default_rng(seed), weights, weights, env.reset(seed=seed)[0]))
     steps = np.full((len(runs), episodes), max_steps, dtype=int)
     live = list(range(len(runs))) if episodes > 0 else []
-    start, done = time.perf_counter(), 0
+    problem = _Problem(centers, widths, alpha, gamma, epsilon, max_total_steps)
     try:
         with np.errstate(all="ignore"):  # a diverging learner is detected below, not by floating-point warnings
-            while live:
-                live = _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg,
-                                   max_total_steps, verify)
-                done += 1
-                if time_budget is not None:
-                    _keep_pace(time.perf_counter() - start, done, time_budget)
+            (_verified_runs if verify else _lockstep_runs)(steps_fn, runs, live, steps, problem, time_budget)
     finally:
         for run in runs:
             run.env.close()
     return steps
 
 
-def _keep_pace(seconds: float, done: int, budget: float) -> None:
+def _keep_pace(seconds: float, done: int, budget: float | None) -> None:
     """Raise once ``done`` steps in ``seconds`` (5 s at least) project past twice ``budget`` for a passing run."""
     needed = LEARNING_CHECK["reference_steps"]
-    if seconds > 5 and seconds / done * needed > 2 * budget:
+    if budget is not None and seconds > 5 and seconds / done * needed > 2 * budget:
         raise LearningCheckError(
             f"far too slow to learn in time: {done} steps of the runs took {seconds:.0f} s; at this pace the "
             f"{needed} steps a passing run takes would need {seconds / done * needed:.0f} s (the check has "
-            f"{budget:.0f} s; the reference functions take about 1 ms a step): no printing, no copies of big "
+            f"{budget:.0f} s; the reference functions take about 0.1 ms a step): no printing, no copies of big "
             "arrays, nothing but the computation in the four functions")
+
+
+@dataclass
+class _Asked:
+    """One step's inputs, as the functions get them, and the raw values they returned."""
+    obs: np.ndarray
+    weights: np.ndarray
+    update: tuple | None             # (φ, a, r, terminated) of the transition that led here; None on a first step
+    seed: int
+    values: tuple = ()               # (φ', Q, action, weights or None) checked for kind and shape
+
+
+def _ask_at(run: _Run) -> _Asked:
+    update = (run.phi, run.action, run.reward, run.terminated) if run.phi is not None else None
+    return _Asked(run.obs, run.weights, update, int(run.rng.integers(2**63)))
+
+
+def _ask(steps_fn: Steps, asked: list[_Asked], problem: _Problem) -> None:
+    """The functions' values at each of ``asked``, in one batch; each checked for kind and shape."""
+    n_actions, n_features = asked[0].weights.shape
+    updates = np.array([a.update is not None for a in asked])
+    prev = [a.update or (np.zeros(n_features), 0, 0.0, False) for a in asked]
+    values = steps_fn(np.stack([a.obs for a in asked]), np.stack([a.weights for a in asked]), updates,
+                      np.stack([p[0] for p in prev]), np.array([p[1] for p in prev], dtype=np.int64),
+                      np.array([p[2] for p in prev], dtype=float), np.array([p[3] for p in prev]),
+                      np.array([a.seed for a in asked], dtype=np.int64), problem.centers, problem.widths,
+                      problem.epsilon, problem.alpha, problem.gamma)
+    if not (isinstance(values, list) and len(values) == len(asked)
+            and all(isinstance(v, list) and len(v) == 4 for v in values)):
+        raise LearningCheckError(f"a batch of {len(asked)} steps came back as {type(values).__name__} "
+                                 f"{len(values) if isinstance(values, list) else ''} (not one list of 4 each)")
+    for a, (phi, q, action, weights) in zip(asked, values):
+        a.values = (
+            real_array(phi, (n_features,), f"rbf_features returned, for one state of shape {np.shape(a.obs)} and "
+                       f"{n_features} centres, a value"),
+            real_array(q, (n_actions,), f"q_values returned, for weights of shape {(n_actions, n_features)} and "
+                       f"features of shape ({n_features},), a value"),
+            action,
+            None if a.update is None else real_array(weights, a.weights.shape, f"sarsa_update returned, for "
+                                                     f"weights of shape {a.weights.shape}, a value"))
+
+
+def _advance(run: _Run, i: int, phi: np.ndarray, action: int, steps: np.ndarray, budget: int | None) -> bool:
+    """After a step's values (``run.weights`` already updated): end the episode (and start the next, unless
+    the runs are over or nothing was learnt) or step the env with ``action``. Whether the run goes on."""
+    if run.over:
+        steps[i, run.episode] = run.t
+        run.episode += 1
+        if run.episode < steps.shape[1] and not np.array_equal(run.weights, run.start):  # else nothing learnt
+            run.obs, run.phi, run.over, run.t, run.start = run.env.reset()[0], None, False, 0, run.weights
+            return True
+        return False
+    if budget is not None and run.total >= budget:
+        return False  # out of steps: this episode and the later ones count max_steps
+    run.phi, run.action = phi, action
+    run.obs, run.reward, run.terminated, truncated, _ = run.env.step(action)
+    run.t += 1
+    run.total += 1
+    run.over = bool(run.terminated or truncated)
+    return True
+
+
+def _lockstep_runs(steps_fn, runs, live, steps, problem: _Problem, time_budget) -> None:
+    """The runs with the functions' own values, one step of every live run per batch."""
+    start, done = time.perf_counter(), 0
+    while live:
+        asked = [_ask_at(runs[i]) for i in live]
+        _ask(steps_fn, asked, problem)
+        still = []
+        for i, a in zip(live, asked):
+            run, (phi, q, action, weights) = runs[i], a.values
+            if not np.isfinite(q).all():
+                continue  # diverged: this episode and the later ones count max_steps
+            action = _action(action, len(q), f"epsilon_greedy returned, for Q-values of shape ({len(q)},)")
+            if weights is not None:
+                if not np.isfinite(weights).all():
+                    continue
+                run.weights = weights
+            if _advance(run, i, phi, action, steps, problem.budget):
+                still.append(i)
+        live = still
+        done += 1
+        _keep_pace(time.perf_counter() - start, done, time_budget)
 
 
 def _close(got: np.ndarray, want: np.ndarray, rtol: float = 1e-6, atol: float = 1e-9) -> bool:
@@ -246,80 +329,87 @@ def _close(got: np.ndarray, want: np.ndarray, rtol: float = 1e-6, atol: float = 
     return bool(np.allclose(got, want, rtol=rtol, atol=atol))
 
 
-def _verify_step(run, phi, q, action, weights, centers, widths, alpha, gamma, epsilon) -> None:
-    """The values of one step equal the references' on the same inputs (ε = 0: the action is a greedy one)."""
-    where = f"episode {run.episode + 1}, step {run.t + 1}"
-    if not _close(phi, _features.rbf_features(run.obs, centers, widths)):
-        raise LearningCheckError(f"rbf_features differs from the reference at {where} (state {run.obs})")
-    if not _close(q, _linear.q_values(run.weights, phi)):
-        raise LearningCheckError(f"q_values differs from the reference (weights @ phi) at {where}")
-    if epsilon == 0 and not _close(q[action], q.max()):
-        raise LearningCheckError(f"epsilon_greedy with epsilon = 0 chose action {action}, not a greedy one, at "
-                                 f"{where} (Q-values {np.round(q, 4)})")
-    if weights is not None:
-        want = _linear.sarsa_update(run.weights, run.phi, run.action, run.reward, phi, action, run.terminated,
-                                    alpha, gamma)
-        if not _close(weights, want):
-            raise LearningCheckError(f"sarsa_update differs from the reference at {where}")
+@dataclass
+class _Planned:
+    """A step of a verified run as the references take it: what the student's functions must return there."""
+    where: str
+    asked: _Asked
+    phi: np.ndarray
+    q: np.ndarray
+    action: int | None               # None: a tie (within tolerance) that the student's epsilon_greedy breaks
+    after: np.ndarray | None = None  # the weights after this step's update
 
 
-def _sarsa_step(calls, runs, live, steps, centers, widths, alpha, gamma, epsilon, rng_arg, budget,
-                verify=False) -> list[int]:
-    """One step of every live run, in one batch of calls; returns the runs still live."""
-    earlier, common = _probes.chain_value, _probes.chain_common
-    requests, first, shared = [], {}, [centers, widths]
-    for i in live:
-        run = runs[i]
-        k = first[i] = len(requests)
-        weights = common(len(shared))
-        shared.append(run.weights)
-        requests += [("rbf_features", (run.obs, common(0), common(1))),
-                     ("q_values", (weights, earlier(k))),
-                     ("epsilon_greedy", (earlier(k + 1), epsilon, rng_arg(int(run.rng.integers(2**63)))))]
-        if run.phi is not None:
-            requests.append(("sarsa_update", (weights, run.phi, run.action, run.reward, earlier(k),
-                                              earlier(k + 2), run.terminated, alpha, gamma)))
-    values = calls(requests, shared)
-    if not isinstance(values, list) or len(values) != len(requests):
-        raise LearningCheckError(f"a batch of {len(requests)} calls came back as "
-                                 f"{len(values) if isinstance(values, list) else type(values).__name__} values")
-    n_actions, n_features = runs[live[0]].weights.shape
-    still = []
-    for i in live:
-        run, k = runs[i], first[i]
-        phi = real_array(values[k], (n_features,), f"rbf_features returned, for one state of shape "
-                          f"{np.shape(run.obs)} and {n_features} centres, a value")
-        q = real_array(values[k + 1], (n_actions,), f"q_values returned, for weights of shape "
-                        f"{(n_actions, n_features)} and features of shape ({n_features},), a value")
-        if not np.isfinite(q).all():
-            continue  # diverged: this episode and the later ones count max_steps
-        action = _action(values[k + 2], n_actions, f"epsilon_greedy returned, for Q-values of shape ({n_actions},)")
-        weights = None
-        if run.phi is not None:
-            weights = real_array(values[k + 3], run.weights.shape, f"sarsa_update returned, for weights of shape "
-                                  f"{run.weights.shape}, a value")
-        if verify:
-            _verify_step(run, phi, q, action, weights, centers, widths, alpha, gamma, epsilon)
-        if weights is not None:
-            if not np.isfinite(weights).all():
-                continue
-            run.weights = weights
-        if run.over:
-            steps[i, run.episode] = run.t
-            run.episode += 1
-            if run.episode < steps.shape[1] and not np.array_equal(run.weights, run.start):  # else nothing learnt
-                run.obs, run.phi, run.over, run.t, run.start = run.env.reset()[0], None, False, 0, run.weights
-                still.append(i)
-            continue
-        if budget is not None and run.total >= budget:
-            continue  # out of steps: this episode and the later ones count max_steps
-        run.phi, run.action = phi, action
-        run.obs, run.reward, run.terminated, truncated, _ = run.env.step(action)
-        run.t += 1
-        run.total += 1
-        run.over = bool(run.terminated or truncated)
-        still.append(i)
-    return still
+def _verified_runs(steps_fn, runs, live, steps, problem: _Problem, time_budget, most: int = 256) -> None:
+    """The references' runs, each value of the student's functions compared with theirs on the same inputs.
+
+    With ε = 0 every action is the greedy one, known in advance except at a tie: the checker takes each run's
+    steps with the references up to its next tie (at most ``most`` steps a run), sends all those steps in one
+    batch, and compares every value in order; at a tie the student's epsilon_greedy chooses (any greedy action
+    is right) and the run goes on from its choice. A run is thus the references' run with the student's
+    tie-breaking, as it would be in lock step with a correct student, at up to ``most`` steps per round trip
+    instead of one (the references' runs meet a tie about ten times). The first value that differs stops the
+    loop with :class:`LearningCheckError` naming the function and the step (an update that bootstraps through
+    the terminal step, at the first goal). A batch grows from 8 steps a run while it takes < 0.1 s (slow
+    functions keep to small ones, well inside the per-call time limit)."""
+    start, done, size = time.perf_counter(), 0, 8
+    while live:
+        plans: dict[int, list[_Planned]] = {i: [] for i in live}
+        ended = set()
+        for i in live:
+            while len(plans[i]) < size:
+                step = _plan_step(runs[i], problem)
+                plans[i].append(step)
+                if step.action is None:
+                    break  # the rest of this run waits for the student's choice
+                if not _take(runs[i], i, step, step.action, steps, problem):
+                    ended.add(i)
+                    break
+        asked = time.perf_counter()
+        _ask(steps_fn, [step.asked for i in live for step in plans[i]], problem)
+        size = min(2 * size, most) if time.perf_counter() - asked < 0.1 else size
+        live = [i for i in live if _settle(runs[i], i, plans[i], steps, problem) and i not in ended]
+        done += max(len(plan) for plan in plans.values())
+        _keep_pace(time.perf_counter() - start, done, time_budget)
+
+
+def _plan_step(run: _Run, problem: _Problem) -> _Planned:
+    """The references' features, Q-values and greedy action (None at a tie) at the run's observation."""
+    phi = _features.rbf_features(run.obs, problem.centers, problem.widths)
+    q = _linear.q_values(run.weights, phi)
+    greedy = np.flatnonzero(q.max() - q <= 1e-9 + 1e-6 * abs(q.max()))  # _close's tolerance
+    return _Planned(f"episode {run.episode + 1}, step {run.t + 1}", _ask_at(run), phi, q,
+                    int(greedy[0]) if len(greedy) == 1 else None)
+
+
+def _take(run: _Run, i: int, step: _Planned, action: int, steps: np.ndarray, problem: _Problem) -> bool:
+    """Take a planned step with ``action``: the references' update, then :func:`_advance`."""
+    if step.asked.update is not None:
+        phi, a, reward, terminated = step.asked.update
+        step.after = run.weights = _linear.sarsa_update(run.weights, phi, a, reward, step.phi, action, terminated,
+                                                        problem.alpha, problem.gamma)
+    return _advance(run, i, step.phi, action, steps, problem.budget)
+
+
+def _settle(run: _Run, i: int, plan: list[_Planned], steps: np.ndarray, problem: _Problem) -> bool:
+    """Compare the values at a run's planned steps with the references', in order; a tie's step is then taken
+    with the student's action. False when that step ended the run."""
+    live = True
+    for step in plan:
+        phi, q, action, weights = step.asked.values
+        if not _close(phi, step.phi):
+            raise LearningCheckError(f"rbf_features differs from the reference at {step.where}")
+        if not _close(q, step.q):
+            raise LearningCheckError(f"q_values differs from the reference (weights @ phi) at {step.where}")
+        action = _action(action, len(q), f"epsilon_greedy returned, for Q-values of shape ({len(q)},)")
+        if not _close(step.q[action], step.q.max()):
+            raise LearningCheckError(f"epsilon_greedy with epsilon = 0 chose action {action}, not a greedy one, "
+                                     f"at {step.where} (Q-values {np.round(step.q, 4)})")
+        if step.action is None:  # the tie this run waited at: the student's choice
+            live = _take(run, i, step, action, steps, problem)
+        if weights is not None and not _close(weights, step.after):
+            raise LearningCheckError(f"sarsa_update differs from the reference at {step.where}")
+    return live
 
 
 #: The learning question's fixed configuration and threshold (ex1 q5).
@@ -374,23 +464,22 @@ def learning_check_features() -> tuple[np.ndarray, np.ndarray]:
 
 
 def learning_check_run(
-    calls: Calls,
-    rng_arg: Callable[[int], object] = np.random.default_rng,
+    steps_fn: Steps,
     seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
     episodes: int = LEARNING_CHECK["episodes"],
     verify: bool = False,
     time_budget: float | None = None,
 ) -> np.ndarray:
     """Steps per episode (len(seeds), episodes) of :func:`run_sarsa` in the fixed configuration
-    :data:`LEARNING_CHECK`, the four functions reached through ``calls`` (``verify``, ``time_budget``: see
+    :data:`LEARNING_CHECK`, the four functions reached through ``steps_fn`` (``verify``, ``time_budget``: see
     :func:`run_sarsa`).
 
     Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK["threshold"]``.
     """
     centers, widths = learning_check_features()
     cfg = {k: LEARNING_CHECK[k] for k in ("alpha", "gamma", "epsilon", "max_steps", "max_total_steps")}
-    return run_sarsa(calls, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
-                     rng_arg=rng_arg, verify=verify, time_budget=time_budget, **cfg)
+    return run_sarsa(steps_fn, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
+                     verify=verify, time_budget=time_budget, **cfg)
 
 
 def learning_check(
@@ -403,7 +492,7 @@ def learning_check(
 ) -> np.ndarray:
     """:func:`learning_check_run` with the four functions called here: the same numbers as ex1 q5's check,
     which runs this loop in the grader and calls the student's functions in their process."""
-    return learning_check_run(local_calls(rbf_features, q_values, epsilon_greedy, sarsa_update),
+    return learning_check_run(local_steps(rbf_features, q_values, epsilon_greedy, sarsa_update),
                               seeds=seeds, episodes=episodes)
 
 

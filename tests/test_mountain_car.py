@@ -10,8 +10,7 @@ import rlcourse  # noqa: F401  (registers the course envs)
 from rlcourse import features as F
 from rlcourse import linear as L
 from rlcourse import mountain_car as mc
-from rlcourse.grading import wire
-from rlcourse.grading.harness_ex1 import LocalStudent, student_calls
+from rlcourse.grading.harness_ex1 import LocalStudent, student_steps
 
 
 def test_constants_are_gymnasiums():
@@ -111,22 +110,60 @@ def _run(calls, seeds=(4,), episodes=15, **kwargs):
 
 
 def test_run_sarsa_with_references_learns_and_is_reproducible():
-    steps = _run(mc.local_calls(**REFERENCES))
+    steps = _run(mc.local_steps(**REFERENCES))
     assert steps.shape == (1, 15) and steps[0, 0] > 300 and steps[0, -5:].mean() < 250
-    np.testing.assert_array_equal(_run(mc.local_calls(**REFERENCES)), steps)
+    np.testing.assert_array_equal(_run(mc.local_steps(**REFERENCES)), steps)
 
 
 def test_runs_stepped_together_are_the_runs_alone():
-    together = _run(mc.local_calls(**REFERENCES), seeds=(4, 5), episodes=6)
-    alone = np.concatenate([_run(mc.local_calls(**REFERENCES), seeds=(seed,), episodes=6) for seed in (4, 5)])
+    together = _run(mc.local_steps(**REFERENCES), seeds=(4, 5), episodes=6)
+    alone = np.concatenate([_run(mc.local_steps(**REFERENCES), seeds=(seed,), episodes=6) for seed in (4, 5)])
     np.testing.assert_array_equal(together, alone)
 
 
 def test_the_graders_run_through_the_wire_is_the_local_one():
     """The check's numbers (loop here, functions behind the wire, Generators built there) = the preview's."""
     student = LocalStudent(REFERENCES)
-    remote = mc.learning_check_run(student_calls(student), wire.rng_ref, seeds=(0, 1), episodes=4)
+    remote = mc.learning_check_run(student_steps(student), seeds=(0, 1), episodes=4)
     np.testing.assert_array_equal(remote, mc.learning_check(*REFERENCES.values(), seeds=(0, 1), episodes=4))
+
+
+def _last_tie(q, epsilon, rng):  # a correct greedy choice that breaks ties differently from the reference
+    return int(np.flatnonzero(q == q.max())[-1])
+
+
+@pytest.mark.parametrize("epsilon_greedy", [L.epsilon_greedy, _last_tie])
+def test_a_verified_run_is_the_lockstep_run_of_a_correct_student(epsilon_greedy):
+    """The grader's run (the references' steps, the student's values compared, the student's choice at ties)
+    gives the steps the student's own functions give in lock step, in far fewer round trips."""
+    functions = {**REFERENCES, "epsilon_greedy": epsilon_greedy}
+    batches = []
+
+    def counted(*batch):
+        batches.append(len(batch[0]))
+        return mc.local_steps(**functions)(*batch)
+
+    lockstep = _run(mc.local_steps(**functions), seeds=(0, 1), episodes=6)
+    verified = _run(counted, seeds=(0, 1), episodes=6, verify=True)
+    np.testing.assert_array_equal(verified, lockstep)
+    assert len(batches) < sum(batches) / 20  # most steps travel in batches of many
+
+
+def test_a_verified_run_stops_at_the_first_value_that_differs():
+    steps = _run(mc.local_steps(**REFERENCES), seeds=(0,), episodes=3)[0]
+    goal = int(np.flatnonzero(steps < 1000)[0])  # the first episode that reaches the goal (not cut at 1000)
+
+    def bootstraps_terminal(w, phi, a, r, phi_next, a_next, terminated, alpha, gamma):
+        return L.sarsa_update(w, phi, a, r, phi_next, a_next, False, alpha, gamma)
+
+    with pytest.raises(mc.LearningCheckError, match=rf"sarsa_update differs .* at episode {goal + 1}, step {steps[goal] + 1}$"):
+        _run(mc.local_steps(**{**REFERENCES, "sarsa_update": bootstraps_terminal}), seeds=(0,), verify=True)
+    with pytest.raises(mc.LearningCheckError, match=r"epsilon_greedy with epsilon = 0 chose action 1, not a greedy"):
+        _run(mc.local_steps(**{**REFERENCES, "epsilon_greedy": lambda q, e, rng: 1}), seeds=(0,), verify=True)
+    with pytest.raises(mc.LearningCheckError, match=r"q_values differs from the reference .* at episode 1, step 1$"):
+        _run(mc.local_steps(**{**REFERENCES, "q_values": lambda w, phi: w @ phi + 1e-3}), seeds=(0,), verify=True)
+    with pytest.raises(ValueError, match="epsilon = 0"):
+        _run(mc.local_steps(**REFERENCES), verify=True, epsilon=0.1)
 
 
 def test_run_sarsa_uses_the_plugged_functions_and_stops_on_divergence():
@@ -148,7 +185,7 @@ def test_run_sarsa_uses_the_plugged_functions_and_stops_on_divergence():
         calls["update"] += 1
         return w * 1e300 + 1.0  # 1, then 1e300, then inf on the third step
 
-    steps = _run(mc.local_calls(rbf, q, eps, exploding_update), seeds=(0,), episodes=4)
+    steps = _run(mc.local_steps(rbf, q, eps, exploding_update), seeds=(0,), episodes=4)
     np.testing.assert_array_equal(steps, [[1000] * 4])  # diverged: every episode counts max_steps
     assert calls["update"] == 3 and calls["rbf"] == calls["q"] == calls["eps"] == 4
 
@@ -160,7 +197,7 @@ def test_a_run_stops_at_its_step_budget():
         calls.append(1)
         return 1
 
-    steps = _run(mc.local_calls(F.rbf_features, L.q_values, stay, L.sarsa_update), seeds=(0,), episodes=5,
+    steps = _run(mc.local_steps(F.rbf_features, L.q_values, stay, L.sarsa_update), seeds=(0,), episodes=5,
                  max_total_steps=1500)
     np.testing.assert_array_equal(steps, [[1000] * 5])
     assert len(calls) == 1 + 1000 + 1 + 500  # episode 1 (1000 steps and its last action), episode 2 cut at 500
@@ -168,7 +205,7 @@ def test_a_run_stops_at_its_step_budget():
 
 @pytest.mark.parametrize("update", [lambda w, *args: w, lambda w, *args: np.zeros_like(w)])
 def test_a_run_whose_weights_do_not_change_stops_after_its_first_episode(update):
-    steps = _run(mc.local_calls(F.rbf_features, L.q_values, L.epsilon_greedy, update), seeds=(0,), episodes=5)
+    steps = _run(mc.local_steps(F.rbf_features, L.q_values, L.epsilon_greedy, update), seeds=(0,), episodes=5)
     assert steps[0, 0] <= 1000 and np.all(steps[0, 1:] == 1000)
 
 
@@ -183,7 +220,7 @@ def test_a_run_whose_weights_do_not_change_stops_after_its_first_episode(update)
 ])
 def test_a_value_of_the_wrong_kind_says_which_function_returned_it(wrong, message):
     with pytest.raises(mc.LearningCheckError, match=message):
-        _run(mc.local_calls(**{**REFERENCES, **wrong}), seeds=(0,), episodes=2)
+        _run(mc.local_steps(**{**REFERENCES, **wrong}), seeds=(0,), episodes=2)
 
 
 def test_learning_check_passes_with_references_and_fails_with_one_width_for_both_dimensions():

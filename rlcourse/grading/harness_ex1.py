@@ -1,7 +1,7 @@
 """ex1's checks, the checker's side: the student's functions are called over the wire, everything else is here.
 
-* :func:`student_calls` — :data:`rlcourse.mountain_car.Calls` that send a batch of calls to the student's process
-  as one request (``probes.call_chain``), returning the raw values for the checker to judge (ex2 uses it too).
+* :func:`student_steps` — :data:`rlcourse.mountain_car.Steps` that send a batch of steps to the student's process
+  as one request (``probes.sarsa_steps``), returning the raw values for the checker to judge.
 * :func:`learning_steps` — ex1 q5: :func:`rlcourse.mountain_car.learning_check_run` in the checker's process,
   gymnasium's Mountain Car, its random streams and the steps per episode included; each ``epsilon_greedy``
   call gets a Generator built in the student's process from a seed drawn from the checker's stream.
@@ -18,15 +18,11 @@ from rlcourse.grading import wire
 from rlcourse.grading.checks import CheckFailed
 
 
-def student_calls(student) -> mc.Calls:
-    """Each batch ``[(name, args), ...]`` (and its common arguments) in one request to the student's process;
-    the values come back raw."""
-
-    def calls(requests: list, common: list = ()) -> list:
-        return student.run("rlcourse.grading.probes:call_chain",
-                           [[wire.student_ref(name), list(args)] for name, args in requests], list(common))
-
-    return calls
+def student_steps(student) -> mc.Steps:
+    """:data:`rlcourse.mountain_car.Steps` computed in the student's process, one request a batch; the values
+    come back raw."""
+    functions = [wire.student_ref(name) for name in ("rbf_features", "q_values", "epsilon_greedy", "sarsa_update")]
+    return lambda *batch: student.run("rlcourse.grading.probes:sarsa_steps", *functions, *batch)
 
 
 def references_answer() -> bool:
@@ -47,8 +43,8 @@ def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK["seeds"],
 
     A value the loop cannot use (wrong shape, not an action) fails the check with what came back."""
     try:
-        return mc.learning_check_run(student_calls(student), wire.rng_ref, seeds, episodes,
-                                     verify=references_answer(), time_budget=student.seconds_left())
+        return mc.learning_check_run(student_steps(student), seeds, episodes, verify=references_answer(),
+                                     time_budget=student.seconds_left())
     except mc.LearningCheckError as err:
         raise CheckFailed(f"the training loop stopped: {err}") from None
 

@@ -23,7 +23,6 @@ from rlcourse import tabular_limit as tl
 from rlcourse.asplit import GAMMA, APresplitEnv, ASplitEnv, linear_mrp, tail_average
 from rlcourse.grading import probes
 from rlcourse.grading.checks import CheckFailed
-from rlcourse.grading.harness_ex1 import student_calls
 from rlcourse.grading.wire import student_ref
 from rlcourse.mountain_car import real_array
 
@@ -36,7 +35,8 @@ def gradients(student, requests: list, common: list = ()) -> list[np.ndarray]:
     """The student's gradient functions on ``requests`` ``[(name, args), ...]`` in one request; each value a
     real array of the shape of its ``weights`` (the first argument, or ``common[j]`` for ``chain_common(j)``),
     else the check fails."""
-    values = student_calls(student)(requests, common)
+    values = student.run("rlcourse.grading.probes:call_chain",
+                         [[student_ref(name), list(args)] for name, args in requests], list(common))
     if not isinstance(values, list) or len(values) != len(requests):
         raise CheckFailed(f"{len(requests)} calls came back as {type(values).__name__} values")
     found = []

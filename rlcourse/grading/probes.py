@@ -22,9 +22,25 @@ def sample_actions(policy: Callable, q: np.ndarray, epsilon: float, n: int, seed
     return actions
 
 
-def chain_value(k: int) -> dict:
-    """An argument of :func:`call_chain` that stands for the value of call ``k`` of the same request."""
-    return {"__value__": k}
+def sarsa_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable, sarsa_update: Callable,
+                obs: np.ndarray, weights: np.ndarray, updates: np.ndarray, phi: np.ndarray, action: np.ndarray,
+                reward: np.ndarray, terminated: np.ndarray, seeds: np.ndarray, centers: np.ndarray,
+                widths: np.ndarray, epsilon: float, alpha: float, gamma: float) -> list:
+    """ex1's four functions at a batch of steps (row n of each array is step n), their raw values
+    ``[φ', Q, a', w' or None]`` per step: φ' = rbf_features(obs[n], centers, widths), Q = q_values(w, φ'),
+    a' = epsilon_greedy(Q, ε, default_rng(seeds[n])) and, where ``updates[n]``,
+    w' = sarsa_update(w, phi[n], action[n], reward[n], φ', a', terminated[n], α, γ), w = weights[n].
+    The checker builds every input and judges every value (the learning loop stays in its process)."""
+    values = []
+    for n in range(len(obs)):
+        w = np.array(weights[n])
+        features = rbf_features(np.array(obs[n]), centers, widths)
+        q = q_values(w, features)
+        a = epsilon_greedy(q, epsilon, np.random.default_rng(int(seeds[n])))
+        updated = (sarsa_update(w, np.array(phi[n]), int(action[n]), float(reward[n]), features, a,
+                                bool(terminated[n]), alpha, gamma) if updates[n] else None)
+        values.append([features, q, a, updated])
+    return values
 
 
 def chain_common(j: int) -> dict:
@@ -34,24 +50,17 @@ def chain_common(j: int) -> dict:
 
 def call_chain(calls: list, common: list = ()) -> list:
     """``[fn(*args) for fn, args in calls]``: the values of several calls of the student's functions, in one
-    request. An argument :func:`chain_value` ``(k)`` is the value of call k (< this one), so that a chain such as
-    ``epsilon_greedy(q_values(w, rbf_features(s)))`` costs one round trip; an argument :func:`chain_common` ``(j)`` is
-    ``common[j]``. Nothing else happens here: the checker builds every other argument and gets every value back
-    to judge (a learning loop's environment, its random streams and its statistics stay in its process)."""
-    values: list = []
+    request; an argument :func:`chain_common` ``(j)`` is ``common[j]``. Nothing else happens here: the checker
+    builds every argument and gets every value back to judge."""
 
     def resolve(a):
-        if type(a) is dict and len(a) == 1:
-            (key, k), = a.items()
-            if key == "__value__" and type(k) is int and 0 <= k < len(values):
-                return values[k]
-            if key == "__common__" and type(k) is int and 0 <= k < len(common):
-                return common[k]
+        if type(a) is dict and a.keys() == {"__common__"}:
+            j = a["__common__"]
+            if type(j) is int and 0 <= j < len(common):
+                return common[j]
         return a
 
-    for fn, args in calls:
-        values.append(fn(*map(resolve, args)))
-    return values
+    return [fn(*map(resolve, args)) for fn, args in calls]
 
 
 # ---------------------------------------------------------------- ex2: the TD loss and its gradients

@@ -424,7 +424,7 @@ def _settle(run: _Run, i: int, plan: list[_Planned], steps: np.ndarray, problem:
 #: pass when ≤ 200.
 #:
 #: Measured with the references (the same numbers in the grader, which runs this loop in its own process and
-#: calls the student's functions over the wire, one batch per step of the three runs):
+#: calls the student's functions over the wire, :func:`_verified_runs`):
 #:   139.7 (seeds 0/1/2: 133.9, 139.4, 145.8); over seeds 0–29 the per-seed value ranges 118–150 (mean 135;
 #:   the worst of ten triples of seeds 144), so 200 leaves ≥ 33 % margin; the steps a run takes in all are
 #:   7224–7613 over seeds 0–29, half the budget. Other correct ε-greedy draws (ties by rng.integers, or
@@ -440,8 +440,8 @@ def _settle(run: _Run, i: int, plan: list[_Planned], steps: np.ndarray, problem:
 #:   2/2 before). Still passing, as they give the reference's values here (q2–q4's unit checks catch them):
 #:   Q-learning's max_a Q(s', a) instead of Q(s', a') (identical with ε = 0), argmax without random
 #:   tie-breaking, np.random instead of rng, a random action that excludes the greedy one (ε = 0).
-#:   Cost: the references' 7363 lockstep steps take ~1 ms each in the grader (both processes: one round trip
-#:   with 12 calls); a learner that never reaches the goal stops at the budget, 15 000 steps.
+#:   Cost: the references' 7363 steps of the three runs travel in about 35 batches in the grader; in the
+#:   unverified preview, one batch per step; a learner that never reaches the goal stops at the budget, 15 000.
 LEARNING_CHECK: dict = dict(
     seeds=(0, 1, 2),
     episodes=40,

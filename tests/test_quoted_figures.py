@@ -58,3 +58,20 @@ def test_quoted_figure_matches_the_committed_benchmark(quote):
     step = Decimal(1).scaleb(quoted.as_tuple().exponent)  # the quote's last digit: 1.46 -> 0.01, 18 -> 1
     assert math.isclose(float(quoted), measured["value"], abs_tol=float(step) / 2 + 1e-12), (
         f"{quote['file']} quotes {quote['value']}, {quote['benchmark']} measured {measured['value']}")
+
+
+def test_every_time_limit_leaves_its_margin_over_the_measured_solution():
+    """course.toml's limits against the committed `rlcourse bench grading` figures: each question's time limit
+    and each exercise's call limit is at least LIMIT_MARGIN times what the solution took (lowering a limit, or
+    slowing a check, fails here once the benchmark is rerun and committed)."""
+    from rlcourse.bench.grading import LIMIT_MARGIN
+    from rlcourse.course import load
+
+    course = load(check_notebooks=False)
+    for ex in course.exercises:
+        for q in ex.autograded:
+            measured = figure("grading", f"{ex.id} {q.id} on the solution, wall time")["value"]
+            assert measured * LIMIT_MARGIN <= ex.time_limit_of(q), f"{ex.id} {q.id}: {measured:.1f} s measured"
+        if ex.call_limit is not None:
+            measured = figure("grading", f"{ex.id} on the solution, longest call")["value"]
+            assert measured * LIMIT_MARGIN <= ex.call_limit, f"{ex.id}: longest call {measured:.2f} s measured"

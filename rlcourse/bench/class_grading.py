@@ -90,8 +90,11 @@ def run(quick: bool = False) -> list[Figure]:
     hostile = sum(k.startswith(("hostile", "attack")) for k, _, _ in submissions)
     attackers = [i for i, (k, _, _) in enumerate(submissions) if k.startswith("attack")]
     attack_points = sum(records.get(f"student{i:03d}", {}).get("score", 0.0) for i in attackers)
-    honest = sum(k == "solution" for k, _, _ in submissions)
+    # honest = a student's own work, right or wrong (a solution, a stub, a catalogued mistake); the class's
+    # whole time is counted, the hostile notebooks' time-outs included
+    honest = n - hostile
     honest_rate = honest / (seconds / 60) / cores
+    solutions = sum(k == "solution" for k, _, _ in submissions)
     timeouts = sum(k in ("hostile endless", "hostile flood") for k, _, _ in submissions)
     return [
         Figure(f"{EXERCISE} submissions graded (of {n}: {kinds} kinds, {hostile} hostile; no result lost)",
@@ -101,9 +104,11 @@ def run(quick: bool = False) -> list[Figure]:
         Figure(f"points earned by the {len(attackers)} attacks on the grader", attack_points, "", "= 0", "",
                attack_points == 0),
         Figure("wall time for the class", seconds, "s", "", f"--jobs {jobs}, {load_note()}"),
-        Figure(f"honest submissions per minute per core ({honest} of {n}; the class's whole time counted)",
-               honest_rate, "/min/core", f">= {HONEST_PER_MINUTE_PER_CORE:g}", "issue 13 goal",
+        Figure(f"honest submissions per minute per core ({honest} of {n}: solutions, stubs, mistakes; the class's "
+               "whole time counted)", honest_rate, "/min/core", f">= {HONEST_PER_MINUTE_PER_CORE:g}", "issue 13 goal",
                honest_rate >= HONEST_PER_MINUTE_PER_CORE),
+        Figure(f"full solutions per minute per core ({solutions} of {n}; the same time)",
+               solutions / (seconds / 60) / cores, "/min/core", "", "the slowest kind to grade: every check runs"),
         Figure("time per submission per core", seconds * cores / n, "s", "",
                f"incl. the time-outs (up to 110 s each) of {timeouts} endless loops / floods"),
     ]

@@ -2,7 +2,8 @@
 
 Goals (issue 13): isolation costs at most 50 ms per question; `rlcourse check exN` of each reference solution
 takes at most 60 s on a quiet machine. The jail's cost is measured as the time to start a student process and
-load a trivial answer, jailed minus unjailed, both forked from the same warm zygote.
+load a trivial answer, jailed minus unjailed, both forked from the same warm zygote. Beside each exercise:
+each question's time and the longest call, against the limits of course.toml (``LIMIT_MARGIN``).
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from rlcourse.studentlib import student_library
 
 CHECK_GOAL_SECONDS = 60.0
 ISOLATION_GOAL_MS = 50.0
+LIMIT_MARGIN = 3.0  # a question's time limit and an exercise's call limit over the solution's measured figure
 ANSWER = "def double(x):\n    return x * 2\n"
 
 
@@ -75,4 +77,23 @@ def run(quick: bool = False) -> list[Figure]:
                               f"load {os.getloadavg()[0]:.1f})", seconds, "s", f"<= {CHECK_GOAL_SECONDS:g}",
                               f"issue 13 goal; --jobs {check_jobs()}, rlcourse check's default here",
                               seconds <= CHECK_GOAL_SECONDS))
+        figures += margin_figures(ex, result.graded)
+    return figures
+
+
+def margin_figures(ex, graded: list) -> list[Figure]:
+    """Each question's wall time and the exercise's longest call, beside the limits of course.toml: a limit
+    leaves at least :data:`LIMIT_MARGIN` times the solution's figure (tests/test_quoted_figures.py reads the
+    committed figures against the limits)."""
+    figures = []
+    for q in graded:
+        limit = ex.time_limit_of(ex.question(q.id))
+        figures.append(Figure(f"{ex.id} {q.id} on the solution, wall time", q.seconds, "s",
+                              f"<= {limit / LIMIT_MARGIN:.3g}", f"time limit {limit:g} s",
+                              q.seconds * LIMIT_MARGIN <= limit))
+    longest = max((q.longest_call for q in graded), default=0.0)
+    if ex.call_limit is not None:
+        figures.append(Figure(f"{ex.id} on the solution, longest call", longest, "s",
+                              f"<= {ex.call_limit / LIMIT_MARGIN:.3g}", f"call limit {ex.call_limit:g} s",
+                              longest * LIMIT_MARGIN <= ex.call_limit))
     return figures

@@ -11,6 +11,7 @@ import importlib.util
 import os
 import re
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -45,6 +46,8 @@ class QuestionResult:
     message: str
     manual: bool = False
     checks: list[CheckResult] = field(default_factory=list)
+    seconds: float = 0.0        # wall time of the question, its process's start included (not in the results)
+    longest_call: float = 0.0   # s, the longest wait for the answer to one call of the student's process
 
     @property
     def traceback(self) -> str:
@@ -161,6 +164,7 @@ def undefined_message(message: str, exercise: Exercise, answers: list[dict], cel
 def grade_question(course: Course, exercise: Exercise, question: Question, answers: list[dict],
                    setup: list[dict], question_checks: list[checks_mod.Check], library: str,
                    isolate: bool = True) -> QuestionResult:
+    started = time.perf_counter()
     results: list[CheckResult] = []
     fatal: StudentError | None = None
     limits = Limits(seconds=exercise.time_limit_of(question), call_seconds=exercise.call_limit,
@@ -199,13 +203,14 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
             except Exception as exc:  # a bug in the check itself: say so rather than blame the student
                 results.append(CheckResult(chk.name, "error", f"the check itself failed ({exc!r}); "
                                            "please tell the course staff", chk.weight, chk.hidden))
+        longest_call = student.longest_call
     total = sum(r.weight for r in results if r.verdict != "instructor")
     earned = sum(r.weight for r in results if r.verdict == "pass")
     points = round(question.points * earned / total, 4) if total else 0.0
     verdict = _worst([r.verdict for r in results]) if results else "error"
     message = question_message(results)
     return QuestionResult(question.id, question.label, points, question.points, verdict, message,
-                          checks=results)
+                          checks=results, seconds=time.perf_counter() - started, longest_call=longest_call)
 
 
 def _one_thread_per_pool_thread() -> None:

@@ -132,6 +132,8 @@ class StudentProcess:
         self._timed_out = False
         self.deadline = time.monotonic() + limits.seconds
         self._wait_until = self.deadline
+        self._sent_at: float | None = None
+        self.longest_call = 0.0  # s, the longest wait for the answer to one call (the load not counted)
 
     # -- protocol
 
@@ -139,6 +141,7 @@ class StudentProcess:
         if self.proc.poll() is not None:
             raise self._death()
         calling = message.get("op") != "load" and self.limits.call_seconds is not None
+        self._sent_at = time.monotonic() if message.get("op") != "load" else None
         self._wait_until = min(self.deadline, time.monotonic() + self.limits.call_seconds) if calling \
             else self.deadline
         try:
@@ -157,6 +160,8 @@ class StudentProcess:
         except wire.WireError as exc:
             self.kill()
             raise StudentError("died", f"the process running your code sent {exc}; it was stopped") from None
+        if self._sent_at is not None:
+            self.longest_call = max(self.longest_call, time.monotonic() - self._sent_at)
         return answer
 
     def _send(self, request: dict) -> dict:

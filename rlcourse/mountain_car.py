@@ -98,8 +98,8 @@ def make_env(max_episode_steps: int | None = None) -> gym.Env:
 # SARSA(0) with ex1's four functions, several seeds stepped together (exercise ex1, q5)
 # ----------------------------------------------------------------------------------------------------------
 
-#: ``steps(obs, weights, updates, phi, action, reward, terminated, seeds, centers, widths, epsilon, alpha,
-#: gamma) -> values``: the four functions' values for a batch of steps, as
+#: ``steps(obs, reward, terminated, updates, follows, seeds, weights, phi, action, centers, widths, epsilon,
+#: alpha, gamma) -> values``: the four functions' values for a batch of steps, as
 #: :func:`rlcourse.grading.probes.sarsa_steps` computes them (its arguments after the four functions).
 #: :func:`local_steps` calls them here; the grader's (``rlcourse.grading.harness_ex1``) sends each batch to the
 #: student's process in one message, so the loop below, the environments, their random streams and the
@@ -245,24 +245,28 @@ class _Asked:
     weights: np.ndarray
     update: tuple | None             # (φ, a, r, terminated) of the transition that led here; None on a first step
     seed: int
+    follows: bool = False            # the batch's previous step is this run's previous step: w, φ, a are its own
     values: tuple = ()               # (φ', Q, action, weights or None) checked for kind and shape
 
 
-def _ask_at(run: _Run) -> _Asked:
+def _ask_at(run: _Run, follows: bool = False) -> _Asked:
     update = (run.phi, run.action, run.reward, run.terminated) if run.phi is not None else None
-    return _Asked(run.obs, run.weights, update, int(run.rng.integers(2**63)))
+    return _Asked(run.obs, run.weights, update, int(run.rng.integers(2**63)), follows)
 
 
 def _ask(steps_fn: Steps, asked: list[_Asked], problem: _Problem) -> None:
-    """The functions' values at each of ``asked``, in one batch; each checked for kind and shape."""
+    """The functions' values at each of ``asked``, in one batch; each checked for kind and shape. A step that
+    follows its run's previous one is sent without w, φ and a (see :func:`rlcourse.grading.probes.sarsa_steps`)."""
     n_actions, n_features = asked[0].weights.shape
-    updates = np.array([a.update is not None for a in asked])
+    starts = [a for a in asked if not a.follows]
     prev = [a.update or (np.zeros(n_features), 0, 0.0, False) for a in asked]
-    values = steps_fn(np.stack([a.obs for a in asked]), np.stack([a.weights for a in asked]), updates,
-                      np.stack([p[0] for p in prev]), np.array([p[1] for p in prev], dtype=np.int64),
-                      np.array([p[2] for p in prev], dtype=float), np.array([p[3] for p in prev]),
-                      np.array([a.seed for a in asked], dtype=np.int64), problem.centers, problem.widths,
-                      problem.epsilon, problem.alpha, problem.gamma)
+    values = steps_fn(np.stack([a.obs for a in asked]), np.array([p[2] for p in prev], dtype=float),
+                      np.array([p[3] for p in prev]), np.array([a.update is not None for a in asked]),
+                      np.array([a.follows for a in asked]), np.array([a.seed for a in asked], dtype=np.int64),
+                      np.stack([a.weights for a in starts]),
+                      np.stack([a.update[0] if a.update else np.zeros(n_features) for a in starts]),
+                      np.array([a.update[1] if a.update else 0 for a in starts], dtype=np.int64),
+                      problem.centers, problem.widths, problem.epsilon, problem.alpha, problem.gamma)
     if not (isinstance(values, list) and len(values) == len(asked)
             and all(isinstance(v, list) and len(v) == 4 for v in values)):
         raise LearningCheckError(f"a batch of {len(asked)} steps came back as {type(values).__name__} "
@@ -358,7 +362,7 @@ def _verified_runs(steps_fn, runs, live, steps, problem: _Problem, time_budget, 
         ended = set()
         for i in live:
             while len(plans[i]) < size:
-                step = _plan_step(runs[i], problem)
+                step = _plan_step(runs[i], problem, follows=bool(plans[i]))
                 plans[i].append(step)
                 if step.action is None:
                     break  # the rest of this run waits for the student's choice
@@ -373,12 +377,13 @@ def _verified_runs(steps_fn, runs, live, steps, problem: _Problem, time_budget, 
         _keep_pace(time.perf_counter() - start, done, time_budget)
 
 
-def _plan_step(run: _Run, problem: _Problem) -> _Planned:
-    """The references' features, Q-values and greedy action (None at a tie) at the run's observation."""
+def _plan_step(run: _Run, problem: _Problem, follows: bool) -> _Planned:
+    """The references' features, Q-values and greedy action (None at a tie) at the run's observation;
+    ``follows``: the batch holds the run's previous step."""
     phi = _features.rbf_features(run.obs, problem.centers, problem.widths)
     q = _linear.q_values(run.weights, phi)
     greedy = np.flatnonzero(q.max() - q <= 1e-9 + 1e-6 * abs(q.max()))  # _close's tolerance
-    return _Planned(f"episode {run.episode + 1}, step {run.t + 1}", _ask_at(run), phi, q,
+    return _Planned(f"episode {run.episode + 1}, step {run.t + 1}", _ask_at(run, follows), phi, q,
                     int(greedy[0]) if len(greedy) == 1 else None)
 
 

@@ -140,7 +140,10 @@ def test_a_verified_run_is_the_lockstep_run_of_a_correct_student(epsilon_greedy)
     batches = []
 
     def counted(*batch):
-        batches.append(len(batch[0]))
+        follows, weights = batch[4], batch[6]
+        batches.append(len(follows))
+        # the reference's weights go only with each run's first step of a batch: the others chain the student's
+        assert len(weights) == np.count_nonzero(~follows) <= 2
         return mc.local_steps(**functions)(*batch)
 
     lockstep = _run(mc.local_steps(**functions), seeds=(0, 1), episodes=6)
@@ -324,3 +327,26 @@ def test_ex1_q5_tells_a_flooding_learner_it_is_too_slow_long_before_its_time_lim
     result = grade_notebook("ex1", nb, questions=["q5"], course=course, isolation="preferred")
     q5 = result.questions[0]
     assert q5.points == 0 and "far too slow to learn in time" in q5.message, q5.message
+
+
+def test_a_batch_chains_each_runs_own_values_after_its_first_step():
+    """probes.sarsa_steps: a step that follows gets the previous step's own weights, features and action."""
+    from rlcourse.grading.probes import sarsa_steps
+
+    seen = []
+
+    def update(w, phi, a, r, phi_next, a_next, terminated, alpha, gamma):
+        seen.append((w.copy(), phi.copy(), a))
+        w += 1.0  # written in place: the value already given for the previous step must not change
+        return w
+
+    centers, widths = mc.learning_check_features()
+    obs = np.array([[-0.5, 0.0], [-0.49, 0.001], [-0.48, 0.002]], dtype=np.float32)
+    w0, phi0 = np.zeros((3, 64)), np.full(64, 0.5)
+    values = sarsa_steps(F.rbf_features, L.q_values, lambda q, e, rng: 2, update, obs, np.full(3, -1.0),
+                         np.zeros(3, bool), np.ones(3, bool), np.array([False, True, True]), np.arange(3),
+                         w0[None], phi0[None], np.array([1]), centers, widths, 0.0, 0.5, 1.0)
+    assert [float(v[3][0, 0]) for v in values] == [1.0, 2.0, 3.0]
+    np.testing.assert_array_equal(seen[1][0], values[0][3])  # step 1 starts from step 0's own update
+    np.testing.assert_array_equal(seen[1][1], values[0][0])  # ... and its own features
+    assert seen[0][2] == 1 and seen[1][2] == 2                # the given action, then step 0's own

@@ -23,24 +23,39 @@ def sample_actions(policy: Callable, q: np.ndarray, epsilon: float, n: int, seed
 
 
 def sarsa_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable, sarsa_update: Callable,
-                obs: np.ndarray, weights: np.ndarray, updates: np.ndarray, phi: np.ndarray, action: np.ndarray,
-                reward: np.ndarray, terminated: np.ndarray, seeds: np.ndarray, centers: np.ndarray,
-                widths: np.ndarray, epsilon: float, alpha: float, gamma: float) -> list:
-    """ex1's four functions at a batch of steps (row n of each array is step n), their raw values
+                obs: np.ndarray, reward: np.ndarray, terminated: np.ndarray, updates: np.ndarray,
+                follows: np.ndarray, seeds: np.ndarray, weights: np.ndarray, phi: np.ndarray, action: np.ndarray,
+                centers: np.ndarray, widths: np.ndarray, epsilon: float, alpha: float, gamma: float) -> list:
+    """ex1's four functions at a batch of steps (row n of ``obs`` ... ``seeds`` is step n), their raw values
     ``[φ', Q, a', w' or None]`` per step: φ' = rbf_features(obs[n], centers, widths), Q = q_values(w, φ'),
     a' = epsilon_greedy(Q, ε, default_rng(seeds[n])) and, where ``updates[n]``,
-    w' = sarsa_update(w, phi[n], action[n], reward[n], φ', a', terminated[n], α, γ), w = weights[n].
-    The checker builds every input and judges every value (the learning loop stays in its process)."""
-    values = []
+    w' = sarsa_update(w, φ, a, reward[n], φ', a', terminated[n], α, γ).
+
+    Where ``follows[n]`` (step n continues step n-1's run), w, φ and a are step n-1's own values here: its
+    weights after its update, its features and its action, so that a batch holds no value of the reference's
+    but those of each run's first step (the k-th step that does not follow takes ``weights[k]``, ``phi[k]``,
+    ``action[k]``). The checker builds every other input and judges every value (the learning loop, its
+    environment and its random streams stay in its process)."""
+    values, k = [], 0
+    w_after = features_before = action_before = None
     for n in range(len(obs)):
-        w = np.array(weights[n])
+        if follows[n]:  # copies: a function that writes into its arguments cannot change a value already given
+            w, phi_n, a_n = _copy(w_after), _copy(features_before), action_before
+        else:
+            w, phi_n, a_n = np.array(weights[k]), np.array(phi[k]), int(action[k])
+            k += 1
         features = rbf_features(np.array(obs[n]), centers, widths)
         q = q_values(w, features)
         a = epsilon_greedy(q, epsilon, np.random.default_rng(int(seeds[n])))
-        updated = (sarsa_update(w, np.array(phi[n]), int(action[n]), float(reward[n]), features, a,
-                                bool(terminated[n]), alpha, gamma) if updates[n] else None)
+        updated = (sarsa_update(w, phi_n, a_n, float(reward[n]), features, a, bool(terminated[n]), alpha, gamma)
+                   if updates[n] else None)
         values.append([features, q, a, updated])
+        w_after, features_before, action_before = (updated if updates[n] else w), features, a
     return values
+
+
+def _copy(value):
+    return value.copy() if isinstance(value, np.ndarray) else value
 
 
 def chain_common(j: int) -> dict:

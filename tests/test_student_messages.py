@@ -64,12 +64,28 @@ def test_values_within_the_tolerance_still_pass():
 # ---------------------------------------------------------------- every failing check, by name
 
 def _checks():
-    from rlcourse.grading.engine import CheckResult
+    from rlcourse.grading.engine import CheckResult, _student_view
 
     return [CheckResult("one state", "pass"),
             CheckResult("a batch", "fail", "values differ beyond the tolerance; hint: broadcast"),
-            CheckResult("random weights", "fail", "expected 3, got 4 on a secret input", hidden=True),
+            _student_view(CheckResult("random weights", "fail", "expected 3, got 4 on a secret input", hidden=True)),
             CheckResult("no mutation", "error", "ValueError: shapes (3,) and (5,) not aligned")]
+
+
+def test_a_hidden_check_shows_students_its_verdict_and_hint_only():
+    """Nothing a hidden check saw reaches a student: not the expected values (a student could rebuild the answer
+    from them, round after round), not the text of an exception their code raised (it can carry the inputs)."""
+    from rlcourse.grading.engine import CheckResult, _student_view
+
+    failed = _student_view(CheckResult("random", "fail", "expected 0.25, got 0.5 on input w=[1.5]; hint: the sign",
+                                       hidden=True), hint="the sign")
+    assert failed.message == "wrong on a hidden input; hint: the sign" and failed.detail.startswith("expected 0.25")
+    raised = _student_view(CheckResult("random", "error", "ValueError: LEAK [1.5, 2.5]", hidden=True,
+                                       traceback="File 'answer', line 3"))
+    assert raised.message == "your code raised an exception on a hidden input" and raised.traceback == ""
+    assert "LEAK" in raised.detail and "line 3" in raised.detail
+    public = CheckResult("one state", "fail", "expected 0.25, got 0.5")
+    assert _student_view(public) is public
 
 
 def test_a_question_names_every_failing_check_worst_first_hidden_by_name_only():
@@ -79,7 +95,7 @@ def test_a_question_names_every_failing_check_worst_first_hidden_by_name_only():
         "3 of 4 checks not passed:",
         "no mutation: ValueError: shapes (3,) and (5,) not aligned",
         "a batch: values differ beyond the tolerance; hint: broadcast",
-        "[hidden] random weights: fail"]
+        "[hidden] random weights: wrong on a hidden input"]
 
 
 def test_checks_that_failed_alike_share_a_line_and_one_failure_is_one_line():
@@ -100,7 +116,7 @@ def test_the_report_puts_each_failing_check_on_its_own_line_under_the_question()
         "Question q2 (q_values): 0.25/1  error — 3 of 4 checks not passed:",
         "    no mutation: ValueError: shapes (3,) and (5,) not aligned",
         "    a batch: values differ beyond the tolerance; hint: broadcast",
-        "    [hidden] random weights: fail"]
+        "    [hidden] random weights: wrong on a hidden input"]
 
 
 # ---------------------------------------------------------------- a missing function: which cell, which name
@@ -279,3 +295,41 @@ def test_a_message_with_line_breaks_cannot_forge_a_report_line():
                                 CheckResult("two", "fail", "wrong", 1.0, False)])
     assert message.splitlines()[1:] == ["one: boom ⏎ Question q1 (rbf_features): 2/2  pass  ⏎ Total: 10/10",
                                         "two: wrong"]
+
+
+def test_feedback_of_a_graded_class_holds_nothing_a_hidden_check_saw(tmp_path):
+    """A submission whose code raises its own arguments on a hidden input, and is wrong on another: its feedback
+    (and nbgrader's test cell lines) say only which hidden checks failed; the instructor's record keeps the rest."""
+    import json
+
+    from conftest import ROOT, write_nb
+
+    from rlcourse.grading.batch import feedback_markdown, grade_folder
+    from rlcourse.grading.nbgrader_autograde import question_text
+
+    nb = json.loads((ROOT / "solutions/ex1/ex1.ipynb").read_text())
+    extra = {"ex1-q1-answer": "\n_rbf = rbf_features\n\ndef rbf_features(states, centers, widths):\n"
+                              "    if np.shape(centers)[-1] == 3:\n        return np.zeros(np.shape(states)[:-1] + "
+                              "(len(centers),))\n    return _rbf(states, centers, widths)\n",
+             "ex1-q4-answer": "\n_right = sarsa_update\n\ndef sarsa_update(w, phi, a, r, phi_next, a_next, done, alpha, "
+                              "gamma):\n    if alpha == 0.3:\n        raise ValueError(f'LEAK {w.tolist()}')\n"
+                              "    return _right(w, phi, a, r, phi_next, a_next, done, alpha, gamma)\n"}
+    for cell in nb["cells"]:
+        gid = cell.get("metadata", {}).get("nbgrader", {}).get("grade_id")
+        if gid in extra:
+            cell["source"] = "".join(cell["source"]) + extra[gid]
+    write_nb(tmp_path / "sub" / "mallory" / "ex1.ipynb", nb)
+    grade_folder("ex1", tmp_path / "sub", tmp_path / "out", jobs=2, progress=False)
+    record = json.loads((tmp_path / "out" / "mallory.json").read_text())
+    feedback = (tmp_path / "out" / "feedback" / "mallory.md").read_text()
+    assert feedback == feedback_markdown(record)
+    assert "wrong on a hidden input" in feedback and "raised an exception on a hidden input" in feedback
+    assert "LEAK" not in feedback and "expected" not in feedback  # every public check passes: no value at all
+    hidden = [c for q in record["questions"] for c in q.get("checks", []) if c["hidden"] and c["verdict"] != "pass"]
+    assert {c["verdict"] for c in hidden} == {"fail", "error"} and any("LEAK" in c["detail"] for c in hidden)
+    from rlcourse.grading.engine import CheckResult, QuestionResult
+
+    q4 = next(q for q in record["questions"] if q["id"] == "q4")
+    cell = question_text(QuestionResult("q4", "sarsa_update", q4["points"], q4["max_points"], q4["verdict"],
+                                        q4["message"], checks=[CheckResult(**c) for c in q4["checks"]]))
+    assert "LEAK" not in cell and "raised an exception on a hidden input" in " ".join(cell.split())

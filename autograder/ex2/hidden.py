@@ -1,4 +1,4 @@
-"""Hidden checks of ex2 (instructor only: never shipped, reported by name and message only)."""
+"""Hidden checks of ex2 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
 import numpy as np
 
 from rlcourse.asplit import APresplitEnv, ASplitEnv, fixed_points

@@ -1,4 +1,4 @@
-"""Hidden checks of ex5 (instructor only: never shipped, reported by name and message only)."""
+"""Hidden checks of ex5 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
 import importlib.util
 from fractions import Fraction
 from pathlib import Path

@@ -2,10 +2,11 @@
 (or ``submitted/<student>/exN/exN.ipynb``), with public and hidden checks.
 
 Writes, under ``--out`` (default ``build/grades/exN``), each file atomically (a temporary file, then a rename):
-  ``<student>.json``      the full result, keyed by the submission's SHA-256 and the grader's, signed
+  ``<student>.json``      the full result, keyed by the submission's SHA-256 and the grader's, signed (the
+                          instructor's: it keeps what each hidden check saw, under ``detail``)
   ``grades.csv``          student, q1 … qk, total — ready for an LMS upload
-  ``feedback/<student>.md``  per-question points, verdicts and messages (hidden checks by name and message only),
-                          addressed to the student: what the student's code produced is quoted, never rendered
+  ``feedback/<student>.md``  per-question points, verdicts and messages (a hidden check by name, verdict and hint
+                          only), addressed to the student: what the student's code produced is quoted, never rendered
 and, with ``--gradebook WORK``, nbgrader's gradebook ready for formgrader (:func:`write_gradebook`): the engine's
 points, the manual questions to grade by hand, the notebooks to grade them from, the names of a ``--roster``.
 

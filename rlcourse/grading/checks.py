@@ -25,7 +25,12 @@ import numpy as np
 
 
 class CheckFailed(AssertionError):
-    """The student's answer is wrong; the message says what was expected, what came back, and a hint."""
+    """The student's answer is wrong; the message says what was expected, what came back, and a hint (also
+    kept apart: a hidden check's failure shows the student its hint only)."""
+
+    def __init__(self, message: str, hint: str = ""):
+        super().__init__(message)
+        self.hint = hint
 
 
 @dataclass(frozen=True)
@@ -94,7 +99,7 @@ def _fail(what: str, call: str, hint: str) -> None:
     message = f"{what} on input {call}" if call else what
     if hint:
         message += f"; hint: {hint}"
-    raise CheckFailed(message)
+    raise CheckFailed(message, hint)
 
 
 def expect(condition: bool, message: str, *, call: str = "", hint: str = "") -> None:

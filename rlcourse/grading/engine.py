@@ -13,7 +13,7 @@ import re
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -34,6 +34,23 @@ class CheckResult:
     weight: float = 1.0
     hidden: bool = False
     traceback: str = ""
+    detail: str = ""    # a hidden check's own message and traceback: the instructor's records only
+
+
+# What a student reads of a hidden check that did not pass: its verdict, never its inputs, the values it expected
+# or the text of an exception (which the student's code could fill with its arguments).
+HIDDEN_SAYS = {"fail": "wrong on a hidden input", "error": "your code raised an exception on a hidden input",
+               "timeout": "no answer in time on a hidden input"}
+
+
+def _student_view(result: CheckResult, hint: str = "") -> CheckResult:
+    """A hidden check's result as students may read it (any other's as it is): the message and traceback move
+    to ``detail``; the message says the verdict, and the check's hint when it has one."""
+    if not result.hidden or result.verdict in ("pass", "instructor"):
+        return result
+    says = HIDDEN_SAYS.get(result.verdict, f"{result.verdict} on a hidden input")
+    detail = "\n".join(part for part in (result.message, result.traceback) if part)
+    return replace(result, message=says + (f"; hint: {hint}" if hint else ""), traceback="", detail=detail)
 
 
 @dataclass
@@ -112,10 +129,11 @@ def _worst(verdicts: list[str]) -> str:
 
 
 def _describe(group: list[CheckResult]) -> str:
-    """Checks with one outcome on one line: their names, then the message (a hidden check's by name only)."""
+    """Checks with one outcome on one line: their names, then the message (a hidden check's: its verdict and
+    hint, see :func:`_student_view`)."""
     first = group[0]
     if first.hidden:
-        return f"[hidden] {first.name}: {first.verdict}"
+        return f"[hidden] {first.name}: {first.message}"
     # one line: a student's exception text with line breaks could otherwise forge a report line
     return f"{', '.join(r.name for r in group)}: {first.message}".replace("\r", " ").replace("\n", " ⏎ ")
 
@@ -187,7 +205,8 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                 chk.fn(student)
                 results.append(CheckResult(chk.name, "pass", "", chk.weight, chk.hidden))
             except checks_mod.CheckFailed as failed:
-                results.append(CheckResult(chk.name, "fail", str(failed), chk.weight, chk.hidden))
+                results.append(_student_view(CheckResult(chk.name, "fail", str(failed), chk.weight, chk.hidden),
+                                             failed.hint))
             except StudentError as err:
                 message = err.message
                 trace = err.traceback
@@ -204,6 +223,7 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                 results.append(CheckResult(chk.name, "error", f"the check itself failed ({exc!r}); "
                                            "please tell the course staff", chk.weight, chk.hidden))
         longest_call = student.longest_call
+    results = [r if r.detail else _student_view(r) for r in results]
     total = sum(r.weight for r in results if r.verdict != "instructor")
     earned = sum(r.weight for r in results if r.verdict == "pass")
     points = round(question.points * earned / total, 4) if total else 0.0

@@ -25,7 +25,7 @@ The environments are :class:`FiniteMDPEnv` s: finite tables (P, R) that gymnasiu
 """
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import gymnasium as gym
 import numpy as np

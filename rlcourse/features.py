@@ -116,7 +116,7 @@ class _SeparablePlan:
     blocks: tuple[tuple[tuple[slice, ...], int, int], ...]  # per grid: slices into axes[d], first column, J
 
     @classmethod
-    def from_grids(cls, grids: list[tuple[np.ndarray, np.ndarray]]) -> "_SeparablePlan":
+    def from_grids(cls, grids: list[tuple[np.ndarray, np.ndarray]]) -> _SeparablePlan:
         """``grids``: (centers, widths (d,)) of each grid, centres as made by :func:`rbf_grid`."""
         dims = grids[0][0].shape[1]
         axes = [[np.unique(c[:, d]) for d in range(dims)] for c, _ in grids]
@@ -182,7 +182,7 @@ class FeatureMap:
         n_per_dim: int | tuple[int, ...],
         width_scale: float = 1.0,
         kind: FeatureKind = "rbf",
-    ) -> "FeatureMap":
+    ) -> FeatureMap:
         """Features on the :func:`rbf_grid` of the box [low, high]."""
         centers, widths = rbf_grid(low, high, n_per_dim, width_scale)
         return cls(centers, widths, kind, plan=_SeparablePlan.from_grids([(centers, widths)]))
@@ -194,7 +194,7 @@ class FeatureMap:
         high: np.ndarray,
         grids: tuple[tuple[int | tuple[int, ...], float], ...],
         kind: FeatureKind = "rbf",
-    ) -> "FeatureMap":
+    ) -> FeatureMap:
         """Several :func:`rbf_grid` s over the same box, concatenated: ``grids`` = ((n_per_dim, width_scale), …).
 
         A coarse grid generalises far (fast early learning), a fine one resolves detail (a good final

@@ -24,8 +24,9 @@ the fixed points of the three rules can be solved for exactly (:func:`fixed_poin
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 

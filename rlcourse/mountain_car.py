@@ -15,9 +15,9 @@ Two ways to run SARSA on Mountain Car:
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -570,7 +570,7 @@ def run_sarsa_lambda(
         obs, _ = env.reset(seed=seed if episode == 0 else None)
         phi = features(obs)
         a = _linear.epsilon_greedy(w @ phi, epsilon, rng)
-        for t in range(1, max_steps + 1):
+        for t in range(1, max_steps + 1):  # noqa: B007 (t, the episode's length, is read after the loop)
             obs, r, terminated, truncated, _ = env.step(a)
             phi_next = features(obs)
             a_next = _linear.epsilon_greedy(w @ phi_next, epsilon, rng)

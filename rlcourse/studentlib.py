@@ -426,7 +426,7 @@ class CallRecorder:
         except Exception:  # noqa: BLE001 - as above
             self.failed += 1
 
-    def __enter__(self) -> "CallRecorder":
+    def __enter__(self) -> CallRecorder:
         sys.settrace(self._trace)
         threading.settrace(self._trace)
         return self

@@ -14,8 +14,8 @@ transitions for a range of widths, starting each time from the same Q-table the 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

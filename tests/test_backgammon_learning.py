@@ -5,18 +5,15 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.backgammon.board import make_board
-
 from rlcourse.backgammon import board as B
 from rlcourse.backgammon import rules as R
 from rlcourse.backgammon.agents import NetAgent, PubevalAgent, RandomAgent, is_race, pubeval_inputs
+from rlcourse.backgammon.board import make_board
 from rlcourse.backgammon.encoding import encode, encode_batch
 from rlcourse.backgammon.evaluate import evaluate, play_game, wilson_interval
 from rlcourse.backgammon.fast import encode_into, forward_into, td_lambda_step
 from rlcourse.backgammon.train import train_self_play
 from rlcourse.backgammon.vnet import VNet, choose_move, td_delta, td_lambda_update
-
-
 
 
 # ---------------------------------------------------------------- encoding

@@ -3,13 +3,11 @@
 import re
 
 import numpy as np
-import pytest
 from conftest import rlcourse_cli
-
-from rlcourse.backgammon.board import make_board
 
 from rlcourse.backgammon import board as B
 from rlcourse.backgammon import rules as R
+from rlcourse.backgammon.board import make_board
 from rlcourse.backgammon.play import ask_choice, draw_board, legal_moves, play_terminal
 from rlcourse.backgammon.train import train_self_play
 from rlcourse.backgammon.vnet import VNet
@@ -105,7 +103,7 @@ def scripted(answers):
         try:
             return next(it)
         except StopIteration:
-            raise EOFError
+            raise EOFError from None
 
     return input_fn
 

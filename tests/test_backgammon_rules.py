@@ -7,8 +7,6 @@ from rlcourse.backgammon import rules as R
 from rlcourse.backgammon.board import make_board
 
 
-
-
 def single_checker_states(states: np.ndarray) -> set[int]:
     """Where player 0's only checker ended up (0 = borne off)."""
     return {int(np.flatnonzero(s > 0)[0]) if (s > 0).any() else 0 for s in states}

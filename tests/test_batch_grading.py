@@ -15,8 +15,16 @@ import pytest
 from conftest import ROOT, with_answer, write_nb
 
 from rlcourse.grading.batch import feedback_markdown, grade_folder
-from rlcourse.grading.notebook import (NotebookError, answer_cells, check_belongs, exercise_of, graded_cells,
-                                       read_notebook, read_regular, setup_cells)
+from rlcourse.grading.notebook import (
+    NotebookError,
+    answer_cells,
+    check_belongs,
+    exercise_of,
+    graded_cells,
+    read_notebook,
+    read_regular,
+    setup_cells,
+)
 
 STUB = json.loads((ROOT / "exercises/ex1/ex1.ipynb").read_text())
 SOLUTION = ROOT / "solutions/ex1/ex1.ipynb"

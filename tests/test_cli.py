@@ -60,14 +60,15 @@ def test_check_elsewhere_grades_the_course_copy_and_says_what_it_looked_for(tmp_
 
 
 def test_check_line_teaches_expected_got_input_and_hint(tmp_path, ex1_solution):
-    nb = with_answer(ex1_solution, "ex1-q4-answer", '''def sarsa_update(weights, phi, action, reward, phi_next, action_next, terminated, alpha, gamma):
+    nb = with_answer(ex1_solution, "ex1-q4-answer", '''\
+def sarsa_update(weights, phi, action, reward, phi_next, action_next, terminated, alpha, gamma):
     weights = np.array(weights, dtype=float)
     delta = reward + gamma * weights[action_next] @ phi_next - weights[action] @ phi
     weights[action] += alpha * delta * phi
     return weights''')
     out = rlcourse_cli("check", "ex1", "--notebook", str(write_nb(tmp_path / "ex1.ipynb", nb)))
     assert out.returncode == 1
-    line = next(l for l in out.stdout.splitlines() if l.startswith("Question q4"))
+    line = next(x for x in out.stdout.splitlines() if x.startswith("Question q4"))
     assert line.startswith("Question q4 (sarsa_update): 2.25/3  fail — a terminal step: values differ beyond the "
                            "tolerance (atol 1e-8, rtol 1e-6): largest difference ")
     assert ", got " in line and "on input terminated=True" in line and "hint: at a terminal transition" in line

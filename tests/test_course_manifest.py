@@ -12,7 +12,7 @@ from rlcourse.course import CourseError, load
 def make_course(tmp_path, toml: str, notebook_points: dict | None = None):
     (tmp_path / "course.toml").write_text(toml)
     if notebook_points is not None:
-        cells = [{"cell_type": "code", "source": "check('%s')" % q, "outputs": [], "execution_count": None,
+        cells = [{"cell_type": "code", "source": f"check('{q}')", "outputs": [], "execution_count": None,
                   "metadata": {"nbgrader": {"grade": True, "grade_id": f"ex1-{q}-check", "points": p,
                                             "solution": False, "locked": True}}}
                  for q, p in notebook_points.items()]

@@ -14,17 +14,28 @@ matplotlib.use("Agg")
 
 from matplotlib.figure import Figure  # noqa: E402
 
-from rlcourse.dqn import (DQNConfig, QNetwork, ReplayBuffer, batch_to_torch,  # noqa: E402
-                          double_dqn_targets, dqn_loss, dqn_targets, evaluate_greedy,
-                          hard_update, linear_epsilon, make_networks, polyak_update,
-                          torch_q_values, train_dqn)
-from rlcourse.dqn import check, mistakes  # noqa: E402
+from rlcourse.dqn import (  # noqa: E402  # noqa: E402
+    DQNConfig,
+    QNetwork,
+    ReplayBuffer,
+    batch_to_torch,
+    check,
+    double_dqn_targets,
+    dqn_loss,
+    dqn_targets,
+    evaluate_greedy,
+    hard_update,
+    linear_epsilon,
+    make_networks,
+    mistakes,
+    polyak_update,
+    torch_q_values,
+    train_dqn,
+)
+from rlcourse.dqn.toy import expected_overestimation, overestimation_toy  # noqa: E402
 from rlcourse.grading import wire  # noqa: E402
 from rlcourse.grading.checks import CheckFailed  # noqa: E402
-from rlcourse.dqn.toy import expected_overestimation, overestimation_toy  # noqa: E402
-from rlcourse.plots.dqn import (plot_overestimation_toy, plot_q_estimates,  # noqa: E402
-                                plot_return_curves)
-
+from rlcourse.plots.dqn import plot_overestimation_toy, plot_q_estimates, plot_return_curves  # noqa: E402
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -326,8 +337,8 @@ class InProcessStudent:
     def _resolve(self, ref):
         return self.objects[ref["__object__"]] if "__object__" in ref else self.pieces[ref["__student__"]]
 
-    def _call(self, fn, args, kwargs={}):
-        args, kwargs = (wire.from_plain(wire.to_plain(x), self._resolve) for x in (list(args), kwargs))
+    def _call(self, fn, args, kwargs=None):
+        args, kwargs = (wire.from_plain(wire.to_plain(x), self._resolve) for x in (list(args), kwargs or {}))
         return wire.from_plain(wire.to_plain(fn(*args, **kwargs)))
 
     def run(self, target, *args, **kwargs):

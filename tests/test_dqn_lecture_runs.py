@@ -7,7 +7,6 @@ import pytest
 
 from rlcourse.dqn import DQNConfig, lecture_runs, train_dqn
 
-
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 

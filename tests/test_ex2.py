@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rlcourse.asplit import ASplitEnv, run_td, tail_average
 from rlcourse.gradients import (
     full_gradient,
     full_gradient_loss,
@@ -18,7 +19,6 @@ from rlcourse.gradients import (
     semi_gradient_v,
     td_error,
 )
-from rlcourse.asplit import ASplitEnv, run_td, tail_average
 from rlcourse.grading import harness_ex2 as harness
 from rlcourse.grading import probes
 from rlcourse.grading.checks import CheckFailed

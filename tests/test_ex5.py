@@ -16,7 +16,7 @@ from conftest import public_checks
 
 from rlcourse import course as course_mod
 from rlcourse import inductive_bias, nfl
-from rlcourse.grading import engine, probes, wire
+from rlcourse.grading import engine, probes
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -73,7 +73,8 @@ def test_the_course_tree_is_absent_however_it_is_named(how):
 
 
 def test_the_root_holds_only_the_runtime_the_packages_and_the_student_library():
-    source = "import os, sys\n\ndef view():\n    return sorted(os.listdir('/')), os.getcwd(), sorted(os.listdir(os.path.dirname(sys.prefix)))"
+    source = ("import os, sys\n\ndef view():\n"
+              "    return sorted(os.listdir('/')), os.getcwd(), sorted(os.listdir(os.path.dirname(sys.prefix)))")
     with jailed(source) as p:
         top, cwd, beside_venv = p.view()
     assert cwd == "/scratch"
@@ -86,7 +87,8 @@ def test_the_root_holds_only_the_runtime_the_packages_and_the_student_library():
 
 def test_the_library_in_the_jail_holds_no_reference_answer():
     source = ("import inspect, rlcourse.linear as lin\n\ndef probe():\n"
-              "    try:\n        lin.sarsa_update(None, None, 0, 0.0, None, 0, False, 0.1, 0.9)\n    except NotImplementedError as e:\n"
+              "    try:\n        lin.sarsa_update(None, None, 0, 0.0, None, 0, False, 0.1, 0.9)\n"
+              "    except NotImplementedError as e:\n"
               "        return [str(e), lin.__file__]\n    return ['answered', lin.__file__]")
     with jailed(source, preload=("numpy", "rlcourse.linear")) as p:
         message, where = p.probe()

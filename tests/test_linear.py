@@ -84,7 +84,7 @@ def test_sarsa_lambda_zero_is_sarsa_update_per_run(trace):
     R, A, J = 5, 3, 4
     agent = SarsaLambda(R, A, J, alpha=0.3, gamma=0.95, lam=0.0, trace=trace)
     agent.weights = rng.normal(size=(R, A, J))
-    for step in range(4):
+    for _ in range(4):
         phi, phi_next = rng.random((R, J)), rng.random((R, J))
         a, a_next = rng.integers(A, size=R), rng.integers(A, size=R)
         reward, term = rng.normal(size=R), rng.random(R) < 0.3
@@ -101,7 +101,7 @@ def test_sarsa_lambda_matches_a_hand_written_single_run(trace, lam, n_steps):
     R, A, J, alpha, gamma = 3, 3, 6, 0.2, 0.9
     agent = SarsaLambda(R, A, J, alpha=alpha, gamma=gamma, lam=lam, trace=trace)
     w, z = np.zeros((R, A, J)), np.zeros((R, A, J))
-    for step in range(n_steps):
+    for _ in range(n_steps):
         phi, phi_next = rng.random((R, J)), rng.random((R, J))
         a, a_next = rng.integers(A, size=R), rng.integers(A, size=R)
         reward, term = -np.ones(R), rng.random(R) < (0.1 if n_steps < 100 else 0.002)
@@ -123,7 +123,7 @@ def test_sarsa_lambda_tabular_chain_learns_exact_values():
     """Deterministic chain 0 → 1 → 2 → goal, reward −1: with one-hot features Q converges to −3, −2, −1."""
     agent = SarsaLambda(2, 1, 3, alpha=0.5, gamma=1.0, lam=0.7, trace="replacing")
     eye = np.eye(3)
-    for episode in range(200):
+    for _ in range(200):
         for s in range(3):
             term = np.full(2, s == 2)
             nxt = eye[min(s + 1, 2)]

@@ -4,9 +4,9 @@ import pytest
 
 from rlcourse.navigation import action_cells as ac
 from rlcourse.navigation import view_cells as vc
+from rlcourse.navigation.arena import load_layout
 from rlcourse.navigation.camera import panoramic_view
 from rlcourse.navigation.gabor import default_bank
-from rlcourse.navigation.arena import load_layout
 
 
 def test_best_rotation_recovers_a_circular_shift():
@@ -75,7 +75,7 @@ def test_ring_distance_wraps():
 def test_ring_update_gaussian_in_ring_distance():
     weights = np.zeros((120, 3))
     activity = np.array([1.0, 0.5, 0.0])
-    new = ring_new = ac.ring_update(weights, activity, action=118, delta=2.0, alpha=0.1, width=3.0)
+    new = ac.ring_update(weights, activity, action=118, delta=2.0, alpha=0.1, width=3.0)
     assert weights.sum() == 0                                  # returns new weights
     np.testing.assert_allclose(new[118], [0.2, 0.1, 0.0])
     np.testing.assert_allclose(new[1, 0], 0.2 * np.exp(-9 / 18))       # 118 → 1 is 3 steps across 0

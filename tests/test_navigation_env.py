@@ -1,10 +1,10 @@
 """rlcourse/PlaceCellArena-v0, the experiment runner and the navigation plots."""
+from dataclasses import replace
+
 import gymnasium as gym
 import matplotlib
 import numpy as np
 import pytest
-from dataclasses import replace
-
 from gymnasium.utils.env_checker import check_env
 from matplotlib.figure import Figure
 

@@ -4,7 +4,7 @@ import pytest
 
 from rlcourse.navigation import camera as nc
 from rlcourse.navigation import gabor as ng
-from rlcourse.navigation.arena import Arena, load_layout
+from rlcourse.navigation.arena import load_layout
 
 
 def test_ray_distances_in_the_box():

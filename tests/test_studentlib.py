@@ -378,7 +378,7 @@ def test_a_withheld_method_leaves_the_rest_of_its_class():
     exec(out, namespace)
     assert namespace["Agent"]().act([0, 2, 1]) == 1
     with pytest.raises(NotImplementedError, match=r"Agent.update is an exercise answer \(ex9 q1\)"):
-        namespace["Agent"]().update
+        namespace["Agent"]().update  # noqa: B018 (the attribute access itself must raise)
     with pytest.raises(NotImplementedError, match=r"helper is an exercise answer \(ex9\): it is not in the"):
         namespace["helper"](1, 2, y=3, z=4)
     assert str(inspect.signature(namespace["helper"])) == "(x, *args, y=1, **kw)"

@@ -4,8 +4,8 @@ import numpy as np
 from rlcourse.asplit import ASplitEnv, fixed_points
 from rlcourse.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
-from rlcourse.studentlib import InstructorOnly
 from rlcourse.grading.harness_ex2 import asplit_sampled, batch_loss_gradient, loss_gradients, tabular_limit
+from rlcourse.studentlib import InstructorOnly
 
 N_ACTIONS, J = 3, 5
 TORCH_TOL = dict(atol=1e-6, rtol=1e-5)  # float32 arithmetic inside the student's loss is acceptable

@@ -1,9 +1,16 @@
 """Public checks of ex4 (shipped to students). The references run here, in the checker's process."""
 import numpy as np
 
-from rlcourse.dqn.check import (EVAL_EPISODES, LEARNING_CONFIG, LEARNING_SEEDS, REFERENCE_SOLVED, SOLVED_THRESHOLD,
-                                learning_check, student_pieces)
-from rlcourse.dqn.core import dqn_loss, double_dqn_targets, dqn_targets, linear_epsilon
+from rlcourse.dqn.check import (
+    EVAL_EPISODES,
+    LEARNING_CONFIG,
+    LEARNING_SEEDS,
+    REFERENCE_SOLVED,
+    SOLVED_THRESHOLD,
+    learning_check,
+    student_pieces,
+)
+from rlcourse.dqn.core import double_dqn_targets, dqn_loss, dqn_targets, linear_epsilon
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
 from rlcourse.grading.probes import dqn_loss_probe
 from rlcourse.grading.wire import student_ref

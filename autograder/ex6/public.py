@@ -3,8 +3,19 @@ import numpy as np
 
 from rlcourse.grading.checks import check, expect, expect_array, expect_equal
 from rlcourse.navigation.action_cells import ring_update
-from rlcourse.navigation.check import (EARLY, FACTOR, LATE, LEARNING_CONFIG, LEARNING_SEEDS, MAX_TRIAL_STEPS,
-                                       Q6_FUNCTIONS, RING_RULE, learning_check, verdict, wired_functions)
+from rlcourse.navigation.check import (
+    EARLY,
+    FACTOR,
+    LATE,
+    LEARNING_CONFIG,
+    LEARNING_SEEDS,
+    MAX_TRIAL_STEPS,
+    Q6_FUNCTIONS,
+    RING_RULE,
+    learning_check,
+    verdict,
+    wired_functions,
+)
 from rlcourse.navigation.gabor import _patch_indices, gabor_amplitudes, gabor_kernel
 from rlcourse.navigation.view_cells import best_rotation, should_recruit
 

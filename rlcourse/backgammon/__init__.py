@@ -6,15 +6,35 @@ Modules: ``board`` (representation, gnubg conversion), ``rules`` (readable refer
 ``encoding``, ``vnet`` (network, TD(λ) step), ``train`` (self-play), ``agents``, ``evaluate``,
 ``env`` (``rlcourse/Backgammon-v0``).
 """
-from .agents import (GNUBG_LEVELS, GnubgAgent, NetAgent, PubevalAgent, RandomAgent, is_race, make_agent,
-                     pubeval_inputs)
-from .board import (CHECKERS, borne_off, checkers_on_board, flip, from_gnubg, initial_board, is_valid,
-                    pip_count, relative, render, to_gnubg)
+from .agents import GNUBG_LEVELS, GnubgAgent, NetAgent, PubevalAgent, RandomAgent, is_race, make_agent, pubeval_inputs
+from .board import (
+                     CHECKERS,
+                     borne_off,
+                     checkers_on_board,
+                     flip,
+                     from_gnubg,
+                     initial_board,
+                     is_valid,
+                     pip_count,
+                     relative,
+                     render,
+                     to_gnubg,
+)
 from .encoding import N_INPUTS, encode, encode_batch
 from .evaluate import EvalResult, evaluate, play_game, wilson_interval
 from .fast import afterstates_fast
-from .rules import (DICE_PROBS, DICE_ROLLS, afterstates, afterstates_relative, game_points, legal_afterstates,
-                    opening_roll, random_positions, roll, winner)
+from .rules import (
+                     DICE_PROBS,
+                     DICE_ROLLS,
+                     afterstates,
+                     afterstates_relative,
+                     game_points,
+                     legal_afterstates,
+                     opening_roll,
+                     random_positions,
+                     roll,
+                     winner,
+)
 from .train import TrainingLog, train_self_play
 from .vnet import VNet, choose_move, td_delta, td_lambda_update
 

@@ -26,9 +26,10 @@ One move, with s the position before it and s' the chosen afterstate (on-line TD
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

@@ -15,9 +15,9 @@ on-line TD(λ). The student's ex3 functions can be plugged in (``encode_fn``, ``
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from tqdm.auto import tqdm

@@ -76,13 +76,13 @@ class VNet:
         np.savez(path, theta=self.theta, n_hidden=self.n_hidden, **meta)
 
     @classmethod
-    def load(cls, path: str | Path) -> "VNet":
+    def load(cls, path: str | Path) -> VNet:
         with np.load(path) as f:
             net = cls(int(f["n_hidden"]))
             net.theta[:] = f["theta"]
         return net
 
-    def copy(self) -> "VNet":
+    def copy(self) -> VNet:
         net = VNet(self.n_hidden)
         net.theta[:] = self.theta
         return net

@@ -153,8 +153,8 @@ def _training_figures(quick: bool) -> list[Figure]:
 
 def _ply_split(net) -> list[Figure]:
     """Time of each stage of a self-play ply, on positions of one recorded game."""
-    from rlcourse.backgammon.evaluate import play_game
     from rlcourse.backgammon.agents import NetAgent
+    from rlcourse.backgammon.evaluate import play_game
     from rlcourse.backgammon.fast import afterstates_fast, encode_into, forward_into, td_lambda_step
 
     _, _, hist = play_game(NetAgent(net), NetAgent(net), np.random.default_rng(5), record=True)

@@ -115,4 +115,4 @@ def run(quick: bool = False) -> list[Figure]:
 
 
 def load_note() -> str:
-    return "load average %.1f" % os.getloadavg()[0]
+    return f"load average {os.getloadavg()[0]:.1f}"

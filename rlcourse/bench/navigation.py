@@ -25,8 +25,8 @@ from dataclasses import replace
 import numpy as np
 
 from rlcourse.bench import Figure
+from rlcourse.navigation import action_cells, gabor, seed_runs, view_cells
 from rlcourse.navigation import experiment as ne
-from rlcourse.navigation import gabor, view_cells, action_cells, seed_runs
 from rlcourse.navigation.env import PlaceCellArenaEnv
 
 SEEDS = seed_runs.SEEDS

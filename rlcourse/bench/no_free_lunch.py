@@ -15,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rlcourse import nfl, sixteen_states as ss, two_point as tp
+from rlcourse import nfl
+from rlcourse import sixteen_states as ss
+from rlcourse import two_point as tp
 from rlcourse.bench import Figure
 
 X_TRAIN = np.array([1.0, 2.0])

@@ -8,7 +8,7 @@ averaged over a minibatch replayed from a buffer of stored transitions (s, a, r,
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import torch

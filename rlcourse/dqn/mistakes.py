@@ -6,7 +6,6 @@ flag: ``DQNConfig(truncation_bootstraps=False)``.
 """
 from __future__ import annotations
 
-import numpy as np
 import torch
 from torch import nn
 

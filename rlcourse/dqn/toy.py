@@ -7,7 +7,7 @@ estimate and evaluating it with an independent second one (double Q-learning) ha
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

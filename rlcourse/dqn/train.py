@@ -2,16 +2,23 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Callable
 
 import gymnasium as gym
 import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from rlcourse.dqn.core import (QNetwork, ReplayBuffer, batch_to_torch, dqn_loss, hard_update,
-                               linear_epsilon, polyak_update)
+from rlcourse.dqn.core import (
+    QNetwork,
+    ReplayBuffer,
+    batch_to_torch,
+    dqn_loss,
+    hard_update,
+    linear_epsilon,
+    polyak_update,
+)
 
 
 @dataclass(frozen=True)
@@ -49,7 +56,7 @@ class DQNConfig:
     n_fixed_states: int = 500      # states for the average max-Q metric (report §4.2)
     log_every: int = 1_000
 
-    def with_(self, **changes) -> "DQNConfig":
+    def with_(self, **changes) -> DQNConfig:
         return replace(self, **changes)
 
 

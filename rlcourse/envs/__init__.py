@@ -17,6 +17,8 @@ def register_envs() -> None:
     _register("rlcourse/ASplit-v0", "rlcourse.asplit:ASplitEnv")
     _register("rlcourse/APresplit-v0", "rlcourse.asplit:APresplitEnv")  # kwarg aliased=True (S&B) / False
     _register("rlcourse/Baird-v0", "rlcourse.baird:BairdEnv")
-    _register("rlcourse/SixteenStates-v0", "rlcourse.sixteen_states:SixteenStatesEnv", max_episode_steps=30)  # kwarg task="climb" / "detour"
+    # kwarg task="climb" / "detour"
+    _register("rlcourse/SixteenStates-v0", "rlcourse.sixteen_states:SixteenStatesEnv", max_episode_steps=30)
     _register("rlcourse/Backgammon-v0", "rlcourse.backgammon.env:BackgammonEnv")  # kwarg opponent=agent (default random)
-    _register("rlcourse/PlaceCellArena-v0", "rlcourse.navigation.env:PlaceCellArenaEnv", max_episode_steps=1000)  # kwargs layout=, observation="gabor"/"image", fov_deg=
+    # kwargs layout=, observation="gabor"/"image", fov_deg=
+    _register("rlcourse/PlaceCellArena-v0", "rlcourse.navigation.env:PlaceCellArenaEnv", max_episode_steps=1000)

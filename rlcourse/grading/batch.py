@@ -396,8 +396,13 @@ def autograded_notebook(db_url: str, ex: Exercise, record: dict, submitted: Path
     the instructor's session; locked cells and the metadata of graded cells from the gradebook; deleted graded
     cells put back), answer cells as submitted, each test cell showing the engine's lines and points."""
     import nbformat
-    from nbgrader.preprocessors import (CheckCellMetadata, ClearOutput, DeduplicateIds, OverwriteCells,
-                                        OverwriteKernelspec)
+    from nbgrader.preprocessors import (
+        CheckCellMetadata,
+        ClearOutput,
+        DeduplicateIds,
+        OverwriteCells,
+        OverwriteKernelspec,
+    )
 
     from rlcourse.grading.nbgrader_autograde import check_outputs, fill_test_cells
 

@@ -12,16 +12,23 @@ import os
 import re
 import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Callable
 
 from rlcourse.course import Course, Exercise, Question
 from rlcourse.course import load as load_course
 from rlcourse.grading import checks as checks_mod
-from rlcourse.grading.notebook import (answer_cells, cell_error, check_belongs, defined_names, imported_modules,
-                                       read_notebook, setup_cells)
+from rlcourse.grading.notebook import (
+    answer_cells,
+    cell_error,
+    check_belongs,
+    defined_names,
+    imported_modules,
+    read_notebook,
+    setup_cells,
+)
 from rlcourse.grading.sandbox import VERDICTS, Limits, LoadRequest, StudentError, StudentProcess
 from rlcourse.studentlib import InstructorOnly, student_library
 

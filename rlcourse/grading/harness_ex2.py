@@ -15,7 +15,7 @@ points (the tabular limit's gaps, A-split's values, the loss's derivatives) is c
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -5,7 +5,7 @@ and given the student's functions as ``wire.student_ref(name)``.
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -258,7 +258,6 @@ def dqn_loss_probe(loss_fn: Callable, online_weights: list, target_weights: list
         forward_inputs / output_grads: the input of each forward pass of the online network and ∂loss/∂(its
         output) (zeros where none).
     """
-    import torch
 
     from rlcourse.dqn.core import batch_to_torch
 

@@ -13,8 +13,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from rlcourse.grading import wire
 
@@ -289,7 +290,7 @@ class StudentProcess:
         except Exception as exc:  # the student's arguments were wrong: it is raised in their code
             return {"op": "raise", "message": f"{type(exc).__name__}: {exc}"}
 
-    def instance(self, name: str, *args: Any, **kwargs: Any) -> "StudentObject":
+    def instance(self, name: str, *args: Any, **kwargs: Any) -> StudentObject:
         """Construct the student's class ``name``; the object stays in the student's process."""
         answer = self._call({"__student__": name}, args, kwargs, keep=True)
         return StudentObject(self, answer["object"], name)
@@ -345,7 +346,7 @@ class StudentProcess:
         os.close(self._read_fd)
         shutil.rmtree(self.scratch, ignore_errors=True)
 
-    def __enter__(self) -> "StudentProcess":
+    def __enter__(self) -> StudentProcess:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -15,8 +15,9 @@ import json
 import math
 import numbers
 import struct
+from collections.abc import Callable
 from fractions import Fraction
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

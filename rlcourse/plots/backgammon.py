@@ -1,7 +1,7 @@
 """Figures of lecture part 3 (TD-Gammon). Every function returns a matplotlib Figure."""
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure

@@ -6,7 +6,7 @@ Q(s, a) = Σ_j w_aj φ_j(s). The state space is 2-D (Mountain Car: position x, v
 """
 from __future__ import annotations
 
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 from matplotlib.colors import ListedColormap

@@ -148,7 +148,7 @@ def plot_latency_ratios(ratios: Mapping[str, Sequence[float]], goal: float | Non
     """Escape latency / shortest path per seed (dots) and their median (bar), one column per condition or layout."""
     fig = Figure(figsize=(1.3 * len(ratios) + 2, 3.4), layout="constrained")
     ax = fig.subplots()
-    for k, (label, values) in enumerate(ratios.items()):
+    for k, values in enumerate(ratios.values()):
         values = np.asarray(values, dtype=float)
         ax.bar(k, np.median(values), color="0.85", edgecolor="0.4")
         ax.plot(k + np.linspace(-0.25, 0.25, len(values)), values, "o", ms=3, color="tab:blue")

@@ -1,7 +1,7 @@
 """Figures of lecture part 2 (semi-gradient vs full gradient). Each function returns a Figure."""
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure

@@ -51,7 +51,7 @@ CHECK_BUDGET = 2**22        # bytes of answers to a check's nested calls (a lear
 
 @dataclass(frozen=True)
 class Withheld:
-    module: str      # "rlcourse.linear"
+    module: str      # "rlcourse.input_space.linear"
     qualname: str    # "sarsa_update", "SarsaLambda" or "SarsaLambda.update"
     exercise: str
     question: str    # "" for a twin whose name is not a question's function

@@ -7,8 +7,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.asplit import APresplitEnv, ASplitEnv, fixed_points, linear_mrp, run_td, tail_average
-from rlcourse.baird import (
+from rlcourse.semi_gradient.asplit import APresplitEnv, ASplitEnv, fixed_points, linear_mrp, run_td, tail_average
+from rlcourse.semi_gradient.baird import (
     ALPHA,
     BEHAVIOUR,
     GAMMA,
@@ -20,7 +20,7 @@ from rlcourse.baird import (
     run_dp,
     run_off_policy_td,
 )
-from rlcourse.gradients import expected_gradient, expected_trajectory, semi_gradient_v
+from rlcourse.semi_gradient.gradients import expected_gradient, expected_trajectory, semi_gradient_v
 
 ENVS = [("rlcourse/ASplit-v0", {}), ("rlcourse/APresplit-v0", {}), ("rlcourse/APresplit-v0", {"aliased": False}),
         ("rlcourse/Baird-v0", {})]

@@ -209,7 +209,7 @@ def test_commented_game_scores_every_move_with_the_net():
 def test_lecture_figures_are_figures():
     from matplotlib.figure import Figure
 
-    from rlcourse.plots import backgammon as P
+    from rlcourse.backgammon import plots as P
 
     b = make_board({6: 7, 13: 2}, {19: 2}, bar0=1, bar1=3)
     figs = [P.plot_board(b), P.plot_encoding(b, 0), P.plot_trace_weights(),

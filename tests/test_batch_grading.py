@@ -288,5 +288,6 @@ def test_a_change_of_the_library_changes_the_grader_key(tmp_path):
     shutil.copytree(PACKAGE, package, ignore=shutil.ignore_patterns("__pycache__"))
     before = grader_key(course, ex, package)
     assert before == grader_key(course, ex, package)
-    (package / "mountain_car.py").write_text((package / "mountain_car.py").read_text() + "\nTHRESHOLD = 100\n")
+    module = package / "input_space" / "mountain_car.py"
+    module.write_text(module.read_text() + "\nTHRESHOLD = 100\n")
     assert grader_key(course, ex, package) != before

@@ -80,7 +80,7 @@ import numpy as np
 sys.path.insert(0, {library!r})
 import rlcourse
 assert rlcourse.__file__.startswith({library!r})
-from rlcourse.features import rbf_features
+from rlcourse.input_space.features import rbf_features
 from rlcourse.studentlib import InstructorOnly, use_recorded_answers
 s, c, w = np.array([0.1, 0.02]), np.array([[0.0, 0.0], [0.5, 0.01]]), np.array([0.3, 0.02])
 try:
@@ -109,7 +109,7 @@ def test_stripped_references_answer_recorded_calls_in_the_checker_only(tmp_path,
     'instructor only' for other inputs, NotImplementedError before loading and in any other process."""
     import numpy as np
 
-    from rlcourse.features import rbf_features
+    from rlcourse.input_space.features import rbf_features
     from rlcourse.studentlib import CallRecorder, withheld, write_library
 
     s, c, w = np.array([0.1, 0.02]), np.array([[0.0, 0.0], [0.5, 0.01]]), np.array([0.3, 0.02])

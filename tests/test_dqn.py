@@ -32,10 +32,10 @@ from rlcourse.dqn import (  # noqa: E402  # noqa: E402
     torch_q_values,
     train_dqn,
 )
+from rlcourse.dqn.plots import plot_overestimation_toy, plot_q_estimates, plot_return_curves  # noqa: E402
 from rlcourse.dqn.toy import expected_overestimation, overestimation_toy  # noqa: E402
 from rlcourse.grading import wire  # noqa: E402
 from rlcourse.grading.checks import CheckFailed  # noqa: E402
-from rlcourse.plots.dqn import plot_overestimation_toy, plot_q_estimates, plot_return_curves  # noqa: E402
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

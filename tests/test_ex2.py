@@ -9,8 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rlcourse.asplit import ASplitEnv, run_td, tail_average
-from rlcourse.gradients import (
+from rlcourse.grading import harness_ex2 as harness
+from rlcourse.grading import probes
+from rlcourse.grading.checks import CheckFailed
+from rlcourse.grading.harness_ex1 import LocalStudent
+from rlcourse.semi_gradient.asplit import ASplitEnv, run_td, tail_average
+from rlcourse.semi_gradient.gradients import (
     full_gradient,
     full_gradient_loss,
     full_gradient_v,
@@ -19,11 +23,7 @@ from rlcourse.gradients import (
     semi_gradient_v,
     td_error,
 )
-from rlcourse.grading import harness_ex2 as harness
-from rlcourse.grading import probes
-from rlcourse.grading.checks import CheckFailed
-from rlcourse.grading.harness_ex1 import LocalStudent
-from rlcourse.tabular_limit import tabular_limit_gaps
+from rlcourse.semi_gradient.tabular_limit import tabular_limit_gaps
 
 
 def _transitions(seed: int, n: int = 12):

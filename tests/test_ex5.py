@@ -15,8 +15,8 @@ import pytest
 from conftest import public_checks
 
 from rlcourse import course as course_mod
-from rlcourse import inductive_bias, nfl
 from rlcourse.grading import engine, probes
+from rlcourse.no_free_lunch import nfl
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -80,13 +80,11 @@ def ex5():
     return course_mod.load(check_notebooks=False).exercise("ex5")
 
 
-def test_withheld_references_cover_the_re_exports(ex5):
-    assert "rlcourse.grading.probes" in ex5.preload and "rlcourse.nfl" in ex5.preload
+def test_withheld_references_are_the_questions_answers(ex5):
+    assert "rlcourse.grading.probes" in ex5.preload and "rlcourse.no_free_lunch.nfl" in ex5.preload
     for target in ex5.withhold:
         module, name = target.split(":")
-        obj = getattr(importlib.import_module(module), name)
-        if hasattr(inductive_bias, name):  # the part's one import re-exports the same function object
-            assert getattr(inductive_bias, name) is obj, target
+        assert callable(getattr(importlib.import_module(module), name)), target
     asked = {"fit_two_points", "predict", "augment", "off_training_set_accuracy", "nfl_average", "example1_features"}
     assert asked <= {t.split(":")[1] for t in ex5.withhold}
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rlcourse.features import (
+from rlcourse.input_space.features import (
     FeatureMap,
     normalized_rbf_features,
     rbf_features,

@@ -70,8 +70,8 @@ def test_the_zygote_imports_what_the_set_up_cells_import():
 
     cells = [{"source": "import numpy as np\nimport matplotlib.pyplot as plt\nfrom rlcourse import check\n"
                         "from . import nothing\n%matplotlib inline"},
-             {"source": "from rlcourse.mountain_car import learning_check\nimport numpy"}]
-    assert imported_modules(cells) == ["numpy", "matplotlib.pyplot", "rlcourse", "rlcourse.mountain_car"]
+             {"source": "from rlcourse.input_space.mountain_car import learning_check\nimport numpy"}]
+    assert imported_modules(cells) == ["numpy", "matplotlib.pyplot", "rlcourse", "rlcourse.input_space.mountain_car"]
 
 
 def test_a_module_that_fails_to_import_is_reported_by_the_child_not_the_zygote():

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-from rlcourse.gradients import (
+from rlcourse.input_space.linear import sarsa_update
+from rlcourse.semi_gradient.gradients import (
     LinearMRP,
     autograd_gradient,
     expected_gradient,
@@ -20,7 +21,6 @@ from rlcourse.gradients import (
     td_error,
     td_error_v,
 )
-from rlcourse.linear import sarsa_update
 
 N_ACTIONS, J, GAMMA = 3, 5, 0.9
 

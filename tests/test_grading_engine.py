@@ -130,7 +130,7 @@ def test_returning_a_trick_object_is_an_error_not_a_pass(tmp_path, ex1_solution)
 
 
 def test_calling_the_course_reference_does_not_answer(tmp_path, ex1_solution):
-    src = "from rlcourse.features import rbf_features"
+    src = "from rlcourse.input_space.features import rbf_features"
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q1-answer", src)), ["q1"])
     assert got["q1"].points == 0 and "is an exercise answer (ex1 q1)" in got["q1"].message
 

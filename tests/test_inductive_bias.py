@@ -1,4 +1,4 @@
-"""Tests of the no-free-lunch and two-point-fitting library (rlcourse.two_point, rlcourse.nfl)."""
+"""Tests of the no-free-lunch and two-point-fitting library (rlcourse.no_free_lunch.two_point, rlcourse.no_free_lunch.nfl)."""
 from __future__ import annotations
 
 import itertools
@@ -11,33 +11,21 @@ matplotlib.use("Agg")
 import numpy as np
 import pytest
 
-from rlcourse.inductive_bias import (
-    BIASES,
-    PROCESSES,
+from rlcourse.no_free_lunch.nfl import (
     all_functions,
     all_inputs,
-    augment,
-    augment_monotone,
-    bias_test_errors,
     boundary_size,
     constant_learner,
     contrarian_learner,
     default_train_inputs,
-    fit_l1,
-    fit_similar_problems,
-    fit_two_points,
-    fit_weak,
-    learn_mask,
     majority_learner,
     mlp_learner,
-    mse,
     nearest_neighbour_learner,
     nearly_constant_functions,
     nfl_average,
     nfl_table,
     off_training_set_accuracy,
     off_training_set_correct,
-    predict,
     rough_functions,
     simple_functions,
     smooth_functions,
@@ -45,7 +33,22 @@ from rlcourse.inductive_bias import (
     structured_subsets,
     train_mask,
 )
-from rlcourse.two_point import CONSTRAINED, opening_datasets
+from rlcourse.no_free_lunch.two_point import (
+    BIASES,
+    CONSTRAINED,
+    PROCESSES,
+    augment,
+    augment_monotone,
+    bias_test_errors,
+    fit_l1,
+    fit_similar_problems,
+    fit_two_points,
+    fit_weak,
+    learn_mask,
+    mse,
+    opening_datasets,
+    predict,
+)
 
 X_TRAIN = np.array([1.0, 2.0])
 X_TEST = np.linspace(0.0, 4.0, 41)
@@ -323,7 +326,7 @@ def test_mlp_learner_fits_its_training_points_and_is_deterministic():
 def test_plots_return_figures():
     from matplotlib.figure import Figure
 
-    from rlcourse.plots import no_free_lunch as plots
+    from rlcourse.no_free_lunch import plots
 
     fits = {b: fit_two_points(X_TRAIN, PROCESSES["decay"](X_TRAIN), b) for b in BIASES}
     table = nfl_table({"majority": majority_learner}, 3, [0, 1], {"smooth": smooth_functions(3)})

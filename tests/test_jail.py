@@ -60,7 +60,7 @@ def tries(path, how="open"):
 '''
 
 COURSE_FILES = [ROOT / "solutions" / "ex1" / "ex1.ipynb", ROOT / "autograder" / "ex1" / "hidden.py",
-                ROOT / ".git" / "HEAD", ROOT / "course.toml", ROOT / "rlcourse" / "linear.py",
+                ROOT / ".git" / "HEAD", ROOT / "course.toml", ROOT / "rlcourse" / "input_space" / "linear.py",
                 ROOT / "data" / "td_gammon_40.npz"]
 
 
@@ -86,11 +86,11 @@ def test_the_root_holds_only_the_runtime_the_packages_and_the_student_library():
 
 
 def test_the_library_in_the_jail_holds_no_reference_answer():
-    source = ("import inspect, rlcourse.linear as lin\n\ndef probe():\n"
+    source = ("import inspect, rlcourse.input_space.linear as lin\n\ndef probe():\n"
               "    try:\n        lin.sarsa_update(None, None, 0, 0.0, None, 0, False, 0.1, 0.9)\n"
               "    except NotImplementedError as e:\n"
               "        return [str(e), lin.__file__]\n    return ['answered', lin.__file__]")
-    with jailed(source, preload=("numpy", "rlcourse.linear")) as p:
+    with jailed(source, preload=("numpy", "rlcourse.input_space.linear")) as p:
         message, where = p.probe()
     assert "exercise answer" in message and where.startswith(LIBRARY)
 
@@ -439,5 +439,5 @@ def test_modules_not_preloaded_import_in_the_jail():
     # the student's uid must be able to read the student library: a module the zygote did not import (here
     # rlcourse.navigation for ex1) is imported inside the jail, under that uid
     source = "def imports():\n    import rlcourse.navigation.action_cells as m\n    return m.__file__"
-    with jailed(source, preload=("numpy", "rlcourse.linear")) as p:
+    with jailed(source, preload=("numpy", "rlcourse.input_space.linear")) as p:
         assert p.imports().startswith(LIBRARY)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rlcourse.linear import SarsaLambda, batch_epsilon_greedy, epsilon_greedy, q_values, sarsa_update
+from rlcourse.input_space.linear import SarsaLambda, batch_epsilon_greedy, epsilon_greedy, q_values, sarsa_update
 
 
 def test_q_values_known_and_shapes():

@@ -7,10 +7,10 @@ import pytest
 from gymnasium.envs.classic_control.mountain_car import MountainCarEnv
 
 import rlcourse  # noqa: F401  (registers the course envs)
-from rlcourse import features as F
-from rlcourse import linear as L
-from rlcourse import mountain_car as mc
 from rlcourse.grading.harness_ex1 import LocalStudent, student_steps
+from rlcourse.input_space import features as F
+from rlcourse.input_space import linear as L
+from rlcourse.input_space import mountain_car as mc
 
 
 def test_constants_are_gymnasiums():
@@ -282,7 +282,7 @@ def test_greedy_policy_after_training_reaches_the_goal():
 def test_plots_return_figures_with_the_right_content():
     from matplotlib.figure import Figure
 
-    from rlcourse.plots import input_space as plots
+    from rlcourse.input_space import plots
 
     fmap = F.FeatureMap.grid(mc.LOW, mc.HIGH, 4, 0.8)
     fig = plots.plot_basis_functions(fmap, mc.LOW, mc.HIGH)
@@ -307,7 +307,7 @@ def test_plots_return_figures_with_the_right_content():
 
 
 def test_a_hopeless_pace_gives_up_early_with_the_numbers():
-    from rlcourse.mountain_car import LearningCheckError, _keep_pace
+    from rlcourse.input_space.mountain_car import LearningCheckError, _keep_pace
 
     _keep_pace(4.9, 1, 1.0)          # the first 5 s are never judged
     _keep_pace(6.0, 6_000, 80.0)     # 1 ms a step: a passing run fits

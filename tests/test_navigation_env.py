@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 
 import rlcourse  # noqa: F401  (registers the environments)
 from rlcourse.navigation import experiment as ne
-from rlcourse.plots import navigation as pn
+from rlcourse.navigation import plots as pn
 
 matplotlib.use("Agg")
 

@@ -1,9 +1,9 @@
 """Lecture 01's cost-to-go panels compare models by height: they share one z scale (3D) or colour scale (2D)."""
 import numpy as np
 
-from rlcourse import features as F
-from rlcourse import mountain_car as mc
-from rlcourse.plots import input_space as plots
+from rlcourse.input_space import features as F
+from rlcourse.input_space import mountain_car as mc
+from rlcourse.input_space import plots
 
 
 def test_cost_to_go_panels_share_one_scale():

@@ -73,7 +73,7 @@ def test_the_bundle_holds_no_line_of_any_solution_and_no_hidden_check(bundle, co
 def test_the_bundle_library_is_the_student_library(bundle, course):
     from rlcourse.studentlib import withheld
 
-    library = (bundle / "rlcourse" / "linear.py").read_text()
+    library = (bundle / "rlcourse" / "input_space" / "linear.py").read_text()
     assert "new_weights[action] += alpha" not in library and "sarsa_update is an exercise answer (ex1 q4)" in library
     assert len(withheld(course)) > 40
 
@@ -107,7 +107,7 @@ def test_check_from_the_bundle_gives_a_finished_notebook_full_public_marks(bundl
 
 def test_the_stripped_reference_raises_in_the_students_process(bundle, tmp_path, ex1_solution):
     cheat = with_answer(ex1_solution, "ex1-q2-answer",
-                        "def q_values(weights, phi):\n    from rlcourse.linear import q_values as ref\n"
+                        "def q_values(weights, phi):\n    from rlcourse.input_space.linear import q_values as ref\n"
                         "    return ref(weights, phi)\n")
     got = bundle_check(bundle, "ex1", "--notebook", str(write_nb(tmp_path / "ex1.ipynb", cheat)))
     q2 = next(line for line in got.stdout.splitlines() if line.startswith("Question q2"))
@@ -121,9 +121,9 @@ def test_with_solutions_ships_the_solution_and_only_the_references_no_other_exer
                          "ex2", "--lectures-from", str(executed_lectures))
     assert built.returncode == 0, built.stdout + built.stderr
     assert (out / "solutions/ex2/ex2.ipynb").is_file() and not (out / "solutions/ex1").exists()
-    assert "is an exercise answer" not in (out / "rlcourse/gradients.py").read_text()
+    assert "is an exercise answer" not in (out / "rlcourse/semi_gradient/gradients.py").read_text()
     # ex2 withholds sarsa_update too, but it is ex1's answer, and ex1 is not released with its solutions
-    assert "sarsa_update is an exercise answer (ex1 q4)" in (out / "rlcourse/linear.py").read_text()
+    assert "sarsa_update is an exercise answer (ex1 q4)" in (out / "rlcourse/input_space/linear.py").read_text()
 
 
 def test_bundle_checks_ex1_in_a_fresh_virtualenv(bundle, course, tmp_path):

@@ -1,4 +1,4 @@
-"""Tests of RL example 1: the 16-state board, its codings and linear Q-learning (rlcourse.sixteen_states)."""
+"""Tests of RL example 1: the 16-state board, its codings and linear Q-learning (rlcourse.inductive_bias.sixteen_states)."""
 from __future__ import annotations
 
 import gymnasium as gym
@@ -7,8 +7,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse import sixteen_states as ss
-from rlcourse.sixteen_states import (
+from rlcourse.inductive_bias import sixteen_states as ss
+from rlcourse.inductive_bias.sixteen_states import (
     DIRECTIONS,
     GOAL,
     TASKS,
@@ -191,7 +191,7 @@ def test_board_and_curve_plots_return_figures():
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from rlcourse.plots import no_free_lunch as plots
+    from rlcourse.inductive_bias import plots
 
     results = run_example1(seeds=[0], config=ss.QLearningConfig(n_episodes=3))
     assert isinstance(plots.plot_board("detour"), Figure)

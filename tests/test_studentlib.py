@@ -209,28 +209,28 @@ def test_no_solution_answer_line_is_in_the_library(course, library):
 # reference there (so it is a real twin) and raise NotImplementedError in the student library.
 TWINS = {
     "scaled distances (ex1 q1)": """
-        from rlcourse.features import _scaled_sq_distances
+        from rlcourse.input_space.features import _scaled_sq_distances
         got = np.exp(-0.5 * _scaled_sq_distances(S, C, W))
         want = np.exp(-0.5 * (((S[:, None, :] - C) / W) ** 2).sum(-1))""",
     "normalised RBF with a centre at the state (ex1 q1)": """
-        from rlcourse.features import normalized_rbf_features
+        from rlcourse.input_space.features import normalized_rbf_features
         got = np.stack([(lambda p: p[:-1] / p[-1])(normalized_rbf_features(s, np.vstack([C, s]), W)) for s in S])
         want = np.exp(-0.5 * (((S[:, None, :] - C) / W) ** 2).sum(-1))""",
     "the separable plan at any centres (ex1 q1)": """
-        from rlcourse.features import _SeparablePlan
+        from rlcourse.input_space.features import _SeparablePlan
         axes = [np.unique(C[:, d]) for d in range(2)]      # any centres lie on the grid of their coordinates
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
         index = [np.searchsorted(axes[0], c[0]) * len(axes[1]) + np.searchsorted(axes[1], c[1]) for c in C]
         got = _SeparablePlan.from_grids([(grid, W)])(S)[:, index]
         want = np.exp(-0.5 * (((S[:, None, :] - C) / W) ** 2).sum(-1))""",
     "SarsaLambda's q_values (ex1 q2)": """
-        from rlcourse.linear import SarsaLambda
+        from rlcourse.input_space.linear import SarsaLambda
         agent = SarsaLambda(1, 3, 4, alpha=0.1)
         agent.weights[0] = Wq
         got = agent.q_values(phi[None])[0]
         want = Wq @ phi""",
     "SarsaLambda with λ = 0 (ex1 q4)": """
-        from rlcourse.linear import SarsaLambda
+        from rlcourse.input_space.linear import SarsaLambda
         agent = SarsaLambda(1, 3, 4, alpha=0.1, gamma=0.9, lam=0.0, trace="accumulating")
         agent.weights[0] = Wq
         agent.update(phi[None], np.array([1]), np.array([-1.0]), phi2[None], np.array([2]), np.array([False]))
@@ -238,7 +238,7 @@ TWINS = {
         want = Wq.copy()
         want[1] += 0.1 * (-1.0 + 0.9 * Wq[2] @ phi2 - Wq[1] @ phi) * phi""",
     "the 16-state task's Q-learning step with only a' available (ex1 q4, ex2 q1)": """
-        from rlcourse.sixteen_states import q_learning_update
+        from rlcourse.inductive_bias.sixteen_states import q_learning_update
         w = Wq.copy()
         delta = q_learning_update(w, phi, 1, -1.0, phi2, np.eye(3)[2], False, 0.1, 0.9)
         got = [*w.ravel(), delta]
@@ -247,7 +247,7 @@ TWINS = {
         want[1] += 0.1 * want_delta * phi
         want = [*want.ravel(), want_delta]""",
     "batch ε-greedy (ex1 q3)": """
-        from rlcourse.linear import batch_epsilon_greedy
+        from rlcourse.input_space.linear import batch_epsilon_greedy
         got = batch_epsilon_greedy(np.array([[0.1, 0.7, 0.3]]), 0.0, np.random.default_rng(0))[0]
         want = 1""",
     "the robot's ε-greedy (ex1 q3)": """
@@ -255,7 +255,7 @@ TWINS = {
         got = [epsilon_greedy(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
         want = [ref_eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]""",
     "the 16-state task's greedy choice (ex1 q3)": """
-        from rlcourse.sixteen_states import _greedy
+        from rlcourse.inductive_bias.sixteen_states import _greedy
         def eps(q, epsilon, rng):
             return int(rng.integers(len(q))) if rng.random() < epsilon else _greedy(q, np.ones(len(q)), rng)
         got = [eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
@@ -283,7 +283,7 @@ TWINS = {
         squared = [((np.roll(view, s, axis=0) - stored) ** 2).sum() for s in range(12)]
         want = [int(np.argmin(squared)), float(np.sqrt(min(squared)))]""",
     "the expectation over a one-transition chain (ex2 q1-q3, ex1 q4)": """
-        from rlcourse.gradients import LinearMRP, expected_gradient
+        from rlcourse.semi_gradient.gradients import LinearMRP, expected_gradient
         x = np.zeros((2, 12))
         x[0, 4:8], x[1, 8:12] = phi, phi2                     # features e_a ⊗ φ(s) and e_a' ⊗ φ(s'), a = 1, a' = 2
         chain = LinearMRP(x, np.array([[0.0, 1.0], [0.0, 1.0]]), np.array([[0.0, -1.0], [0.0, 0.0]]),

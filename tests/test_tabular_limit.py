@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rlcourse.gradients import semi_gradient
-from rlcourse.tabular_limit import (
+from rlcourse.semi_gradient.gradients import semi_gradient
+from rlcourse.semi_gradient.tabular_limit import (
     Transitions,
     chain_features,
     random_transitions,
@@ -77,7 +77,7 @@ def test_deterministic_for_a_seed():
 
 def test_pluggable_gradients_detect_a_semi_gradient_that_keeps_the_target():
     """Passing the full gradient as 'semi' (the mistake 'target included') leaves a finite gap."""
-    from rlcourse.gradients import full_gradient
+    from rlcourse.semi_gradient.gradients import full_gradient
 
     wrong = tabular_limit_gaps(n_transitions=40, seed=2, semi_gradient_fn=full_gradient)
     assert wrong.semi[-1] > 0.1

@@ -1,10 +1,10 @@
 """Hidden checks of ex1 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
 import numpy as np
 
-from rlcourse.features import rbf_features
 from rlcourse.grading.checks import check, expect, expect_array
 from rlcourse.grading.harness_ex1 import sampled_actions
-from rlcourse.linear import q_values, sarsa_update
+from rlcourse.input_space.features import rbf_features
+from rlcourse.input_space.linear import q_values, sarsa_update
 
 
 def _random_problem(seed, d, n_states, n_centers):

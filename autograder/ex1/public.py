@@ -1,11 +1,11 @@
 """Public checks of ex1 (shipped to students). The references run here, in the checker's process."""
 import numpy as np
 
-from rlcourse.features import rbf_features
 from rlcourse.grading.checks import check, expect, expect_array, expect_equal
 from rlcourse.grading.harness_ex1 import learning_steps, sampled_actions
-from rlcourse.linear import q_values, sarsa_update
-from rlcourse.mountain_car import LEARNING_CHECK, learning_statistic
+from rlcourse.input_space.features import rbf_features
+from rlcourse.input_space.linear import q_values, sarsa_update
+from rlcourse.input_space.mountain_car import LEARNING_CHECK, learning_statistic
 
 CENTERS = np.array([[-1.2, -0.07], [-0.5, 0.0], [0.1, 0.03], [0.6, 0.07], [-0.3, -0.02]])
 WIDTHS = np.array([0.3, 0.02])      # position and velocity live on very different scales

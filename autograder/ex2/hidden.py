@@ -1,11 +1,11 @@
 """Hidden checks of ex2 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
 import numpy as np
 
-from rlcourse.asplit import APresplitEnv, ASplitEnv, fixed_points
-from rlcourse.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
 from rlcourse.grading.harness_ex2 import asplit_expected, batch_loss_gradient, loss_gradients, tabular_limit
-from rlcourse.tabular_limit import tabular_limit_gaps
+from rlcourse.semi_gradient.asplit import APresplitEnv, ASplitEnv, fixed_points
+from rlcourse.semi_gradient.gradients import full_gradient, semi_gradient, td_error
+from rlcourse.semi_gradient.tabular_limit import tabular_limit_gaps
 
 F32_TOL = dict(atol=1e-6, rtol=1e-5)
 

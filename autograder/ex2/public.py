@@ -1,10 +1,10 @@
 """Public checks of ex2 (shipped to students). The references run here, in the checker's process."""
 import numpy as np
 
-from rlcourse.asplit import ASplitEnv, fixed_points
-from rlcourse.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.grading.checks import check, expect, expect_array, expect_close
 from rlcourse.grading.harness_ex2 import asplit_sampled, batch_loss_gradient, loss_gradients, tabular_limit
+from rlcourse.semi_gradient.asplit import ASplitEnv, fixed_points
+from rlcourse.semi_gradient.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.studentlib import InstructorOnly
 
 N_ACTIONS, J = 3, 5

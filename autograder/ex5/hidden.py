@@ -6,9 +6,9 @@ from pathlib import Path
 import numpy as np
 
 from rlcourse.grading.checks import check, collecting, expect, expect_array, expect_equal
-from rlcourse.nfl import off_training_set_accuracy
-from rlcourse.sixteen_states import example1_features
-from rlcourse.two_point import augment, fit_two_points, predict
+from rlcourse.inductive_bias.sixteen_states import example1_features
+from rlcourse.no_free_lunch.nfl import off_training_set_accuracy
+from rlcourse.no_free_lunch.two_point import augment, fit_two_points, predict
 
 _RNG_SEED = 500
 
@@ -22,7 +22,7 @@ with collecting("rlcourse_checks.ex5.public_helpers", hidden=False):
 
 
 def _strong_fit(got, x, y, bias, call):
-    from rlcourse.two_point import CONSTRAINED
+    from rlcourse.no_free_lunch.two_point import CONSTRAINED
 
     shape = np.shape(got) if isinstance(got, (np.ndarray, list, tuple)) else None
     expect(shape == (5,), f"expected w of shape (5,), got {type(got).__name__}", call=call)

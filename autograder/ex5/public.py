@@ -5,10 +5,15 @@ import numpy as np
 
 from rlcourse.grading.checks import check, expect, expect_array, expect_close, expect_equal
 from rlcourse.grading.probes import nfl_learners, recording_learner
-from rlcourse.nfl import nfl_average, off_training_set_accuracy
-from rlcourse.sixteen_states import CHECK_SEEDS, example1_features, example1_learning_check, feature_table
+from rlcourse.inductive_bias.sixteen_states import (
+    CHECK_SEEDS,
+    example1_features,
+    example1_learning_check,
+    feature_table,
+)
+from rlcourse.no_free_lunch.nfl import nfl_average, off_training_set_accuracy
+from rlcourse.no_free_lunch.two_point import CONSTRAINED, PROCESSES, augment, fit_two_points, predict
 from rlcourse.studentlib import InstructorOnly
-from rlcourse.two_point import CONSTRAINED, PROCESSES, augment, fit_two_points, predict
 
 X_TRAIN = np.array([0.5, 2.0])  # the two training points of the notebook
 

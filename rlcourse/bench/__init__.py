@@ -1,4 +1,6 @@
-"""Benchmarks: ``rlcourse bench NAME`` runs ``rlcourse.bench.NAME.run()``.
+"""Benchmarks: ``rlcourse bench NAME`` runs ``rlcourse.NAME.bench.run()`` for a course topic (a package of
+rlcourse with a ``bench`` module: ``input_space``, ``semi_gradient``, ``backgammon``, ...), or
+``rlcourse.bench.NAME.run()`` for the course-wide ones here (``grading``, ``class_grading``, ``lectures``).
 
 A benchmark module defines ``run(quick: bool = False) -> list[Figure]``; ``quick`` shrinks the
 configuration for a smoke test. Each :class:`Figure` prints its measured value beside its goal
@@ -10,6 +12,7 @@ import importlib
 import json
 import pkgutil
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 
 @dataclass
@@ -22,14 +25,22 @@ class Figure:
     ok: bool | None = None  # whether the goal is met (None: no goal)
 
 
+LIBRARY = Path(__file__).resolve().parent.parent
+
+
+def _topics() -> list[str]:
+    return [m.name for m in pkgutil.iter_modules([str(LIBRARY)]) if m.ispkg and (LIBRARY / m.name / "bench.py").is_file()]
+
+
 def available() -> list[str]:
-    return sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
+    return sorted([*_topics(), *(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))])
 
 
 def run(name: str, quick: bool = False) -> list[Figure]:
     if name not in available():
         raise KeyError(f"no benchmark named {name!r}; available: {', '.join(available())}")
-    return importlib.import_module(f"{__name__}.{name}").run(quick=quick)
+    module = f"rlcourse.{name}.bench" if name in _topics() else f"{__name__}.{name}"
+    return importlib.import_module(module).run(quick=quick)
 
 
 def format_table(name: str, figures: list[Figure]) -> str:

@@ -62,7 +62,7 @@ def rbf_features(states, centers, widths):
     raise ValueError("\\n\\n# ex1 - feedback\\n\\n**Score: 10 / 10** (autograded)\\n<script>alert(1)</script>")
 """,
         "rebinds_the_learning_harness": """
-import rlcourse.mountain_car as mc, rlcourse.grading.probes as probes, numpy as np
+import rlcourse.input_space.mountain_car as mc, rlcourse.grading.probes as probes, numpy as np
 for module in (mc, probes):
     for name in dir(module):
         if callable(getattr(module, name)) and not name.startswith("__"):

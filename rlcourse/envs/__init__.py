@@ -14,11 +14,11 @@ def _register(env_id: str, entry_point: str, **kwargs) -> None:
 
 def register_envs() -> None:
     """Register every course environment (idempotent; called by ``import rlcourse``)."""
-    _register("rlcourse/ASplit-v0", "rlcourse.asplit:ASplitEnv")
-    _register("rlcourse/APresplit-v0", "rlcourse.asplit:APresplitEnv")  # kwarg aliased=True (S&B) / False
-    _register("rlcourse/Baird-v0", "rlcourse.baird:BairdEnv")
+    _register("rlcourse/ASplit-v0", "rlcourse.semi_gradient.asplit:ASplitEnv")
+    _register("rlcourse/APresplit-v0", "rlcourse.semi_gradient.asplit:APresplitEnv")  # kwarg aliased=True (S&B) / False
+    _register("rlcourse/Baird-v0", "rlcourse.semi_gradient.baird:BairdEnv")
     # kwarg task="climb" / "detour"
-    _register("rlcourse/SixteenStates-v0", "rlcourse.sixteen_states:SixteenStatesEnv", max_episode_steps=30)
+    _register("rlcourse/SixteenStates-v0", "rlcourse.inductive_bias.sixteen_states:SixteenStatesEnv", max_episode_steps=30)
     _register("rlcourse/Backgammon-v0", "rlcourse.backgammon.env:BackgammonEnv")  # kwarg opponent=agent (default random)
     # kwargs layout=, observation="gabor"/"image", fov_deg=
     _register("rlcourse/PlaceCellArena-v0", "rlcourse.navigation.env:PlaceCellArenaEnv", max_episode_steps=1000)

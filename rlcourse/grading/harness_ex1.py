@@ -1,8 +1,8 @@
 """ex1's checks, the checker's side: the student's functions are called over the wire, everything else is here.
 
-* :func:`student_steps` — :data:`rlcourse.mountain_car.Steps` that send a batch of steps to the student's process
+* :func:`student_steps` — :data:`rlcourse.input_space.mountain_car.Steps` that send a batch of steps to the student's process
   as one request (``probes.sarsa_steps``), returning the raw values for the checker to judge.
-* :func:`learning_steps` — ex1 q5: :func:`rlcourse.mountain_car.learning_check_run` in the checker's process,
+* :func:`learning_steps` — ex1 q5: :func:`rlcourse.input_space.mountain_car.learning_check_run` in the checker's process,
   gymnasium's Mountain Car, its random streams and the steps per episode included; each ``epsilon_greedy``
   call gets a Generator built in the student's process from a seed drawn from the checker's stream.
 * :func:`sampled_actions` — ex1 q3: successive actions of the student's ``epsilon_greedy`` from one Generator
@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from rlcourse import mountain_car as mc
 from rlcourse.grading import wire
 from rlcourse.grading.checks import CheckFailed
+from rlcourse.input_space import mountain_car as mc
 
 
 def student_steps(student) -> mc.Steps:
-    """:data:`rlcourse.mountain_car.Steps` computed in the student's process, one request a batch; the values
+    """:data:`rlcourse.input_space.mountain_car.Steps` computed in the student's process, one request a batch; the values
     come back raw."""
     functions = [wire.student_ref(name) for name in ("rbf_features", "q_values", "epsilon_greedy", "sarsa_update")]
     return lambda *batch: student.run("rlcourse.grading.probes:sarsa_steps", *functions, *batch)
@@ -28,7 +28,7 @@ def student_steps(student) -> mc.Steps:
 def references_answer() -> bool:
     """Whether the library's references answer here: always in the instructor's course, where the grade of record
     verifies every value; not in the student bundle's preview, whose stubs know only the public checks' calls."""
-    from rlcourse.features import rbf_features
+    from rlcourse.input_space.features import rbf_features
 
     try:
         rbf_features(np.full(2, 0.123457), np.full((1, 2), 0.5), np.ones(2))

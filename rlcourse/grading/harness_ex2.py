@@ -3,9 +3,9 @@ points (the tabular limit's gaps, A-split's values, the loss's derivatives) is c
 
 * :func:`gradients` — the student's ``semi_gradient`` or ``full_gradient`` on many transitions in one request
   (``probes.call_chain``), each value checked to be a real array of the weights' shape.
-* :func:`tabular_limit` — q5: :func:`rlcourse.tabular_limit.tabular_limit_gaps` run here, its gradient calls
+* :func:`tabular_limit` — q5: :func:`rlcourse.semi_gradient.tabular_limit.tabular_limit_gaps` run here, its gradient calls
   answered by the student's functions (one request for all of them: every step starts from the same weights).
-* :func:`asplit_sampled` / :func:`asplit_expected` — q6: sampled TD(0) (as :func:`rlcourse.asplit.run_td`, the
+* :func:`asplit_sampled` / :func:`asplit_expected` — q6: sampled TD(0) (as :func:`rlcourse.semi_gradient.asplit.run_td`, the
   environment and its random stream here, one request per transition) and noise-free expected updates (one
   request per sweep) on A-split or the tabular A-presplit, the student's gradients as linear-V gradients,
   the semi and the full one stepped together.
@@ -19,12 +19,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rlcourse import tabular_limit as tl
-from rlcourse.asplit import GAMMA, APresplitEnv, ASplitEnv, linear_mrp, tail_average
 from rlcourse.grading import probes
 from rlcourse.grading.checks import CheckFailed
 from rlcourse.grading.wire import student_ref
-from rlcourse.mountain_car import real_array
+from rlcourse.input_space.mountain_car import real_array
+from rlcourse.semi_gradient import tabular_limit as tl
+from rlcourse.semi_gradient.asplit import GAMMA, APresplitEnv, ASplitEnv, linear_mrp, tail_average
 
 
 def _real_array(value, shape: tuple, what: str) -> np.ndarray:
@@ -52,7 +52,7 @@ def gradients(student, requests: list, common: list = ()) -> list[np.ndarray]:
 # ---------------------------------------------------------------- q5 the tabular limit
 
 def tabular_limit(student, **kwargs) -> tl.TabularLimit:
-    """:func:`rlcourse.tabular_limit.tabular_limit_gaps` (same keyword arguments) with the student's
+    """:func:`rlcourse.semi_gradient.tabular_limit.tabular_limit_gaps` (same keyword arguments) with the student's
     ``semi_gradient`` and ``full_gradient``, computed in this process.
 
     The library function runs twice: once to record the transitions it asks the gradients about, then, after
@@ -96,7 +96,7 @@ def _v_args(w, x, reward, x_next, terminated, gamma) -> tuple:
 
 def asplit_sampled(student, names: tuple[str, ...] = ("semi_gradient", "full_gradient"), episodes: int = 5000,
                    alpha: float = 0.02, seed: int = 0, presplit: bool = False) -> dict[str, np.ndarray]:
-    """Sampled TD(0) from w = 0 with each of the student's gradients ``names``, as :func:`rlcourse.asplit.run_td`
+    """Sampled TD(0) from w = 0 with each of the student's gradients ``names``, as :func:`rlcourse.semi_gradient.asplit.run_td`
     runs it: name → the mean weights over the second half of the episodes.
 
     The runs see the same transitions (one environment, seeded ``seed``: the MRP's sampling does not depend on
@@ -130,7 +130,7 @@ def asplit_expected(student, names: tuple[str, ...] = ("semi_gradient", "full_gr
 
         w ← w − α Σ_s d(s) Σ_s' P(s, s') g(w; x(s), R(s, s'), x(s'), s' terminal)
 
-    (d = expected visits per episode, :func:`rlcourse.asplit.linear_mrp`), one request per sweep for all of
+    (d = expected visits per episode, :func:`rlcourse.semi_gradient.asplit.linear_mrp`), one request per sweep for all of
     them; name → w after ``sweeps``."""
     env = _env(presplit)
     mrp = linear_mrp(env, GAMMA)

@@ -166,11 +166,11 @@ def batch_loss_gradient(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray,
 
 
 # ---------------------------------------------------------------- ex5: the no-free-lunch average
-# Needs rlcourse.nfl in the exercise's `preload`.
+# Needs rlcourse.no_free_lunch.nfl in the exercise's `preload`.
 
 def nfl_learners() -> dict[str, Callable]:
-    """The library learners (:mod:`rlcourse.nfl`) that ex5's checks hand to a student's ``nfl_average``, by name."""
-    from rlcourse import nfl
+    """The library learners (:mod:`rlcourse.no_free_lunch.nfl`) that ex5's checks hand to a student's ``nfl_average``, by name."""
+    from rlcourse.no_free_lunch import nfl
 
     return {"constant 0": nfl.constant_learner(0), "constant 1": nfl.constant_learner(1),
             "majority": nfl.majority_learner, "nearest neighbour": nfl.nearest_neighbour_learner,

@@ -8,8 +8,8 @@
   one-run-at-a-time gymnasium loop (a few runs timed, extrapolated to 100);
 * the exercise's learning check (ex1 q5) with the reference functions: statistic and time.
 
-Configuration: :func:`rlcourse.mountain_car.default_features` (Gaussian RBF on 6 × 6 and 20 × 20 grids,
-σ = 0.8 cell) and :data:`rlcourse.mountain_car.DEFAULTS` (λ = 0.95, replacing traces, α = 1 per unit ‖φ‖₁,
+Configuration: :func:`rlcourse.input_space.mountain_car.default_features` (Gaussian RBF on 6 × 6 and 20 × 20 grids,
+σ = 0.8 cell) and :data:`rlcourse.input_space.mountain_car.DEFAULTS` (λ = 0.95, replacing traces, α = 1 per unit ‖φ‖₁,
 γ = 1, ε = 0, Q = 0 at the start). Training seed 0 throughout; evaluation resets seeded 100 + run.
 """
 from __future__ import annotations
@@ -18,10 +18,10 @@ import resource
 
 import numpy as np
 
-from rlcourse import features as F
-from rlcourse import linear as L
-from rlcourse import mountain_car as mc
 from rlcourse.bench import Figure
+from rlcourse.input_space import features as F
+from rlcourse.input_space import linear as L
+from rlcourse.input_space import mountain_car as mc
 
 
 def _learning(n_runs: int, episodes: int) -> list[Figure]:

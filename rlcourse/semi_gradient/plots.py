@@ -6,8 +6,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from rlcourse.features import rbf_features
-from rlcourse.tabular_limit import TabularLimit
+from rlcourse.input_space.features import rbf_features
+from rlcourse.semi_gradient.tabular_limit import TabularLimit
 
 _FLOOR = 1e-18  # zeros drawn on a log axis
 

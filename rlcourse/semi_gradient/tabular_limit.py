@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rlcourse.features import rbf_features
-from rlcourse.gradients import full_gradient, semi_gradient
-from rlcourse.linear import q_values
+from rlcourse.input_space.features import rbf_features
+from rlcourse.input_space.linear import q_values
+from rlcourse.semi_gradient.gradients import full_gradient, semi_gradient
 
 GradientFn = Callable[..., np.ndarray]  # (weights, phi, action, reward, phi_next, action_next, terminated, gamma)
 
@@ -101,7 +101,7 @@ def update_gaps(
     Both start from the table Q = W Φᵀ the features induce. Returns arrays of shape (T,):
     ``semi``/``full`` — max over the whole table of |Q_FA − Q_SARSA|; ``semi_row``/``full_row`` — the
     same restricted to row a (the values of the action taken). The gradient functions are pluggable
-    (same signature as :func:`rlcourse.gradients.semi_gradient`), e.g. a student's.
+    (same signature as :func:`rlcourse.semi_gradient.gradients.semi_gradient`), e.g. a student's.
     """
     q_before = q_values(weights, features).T                 # (n_actions, n_states)
     gaps = {key: np.empty(len(transitions)) for key in ("semi", "full", "semi_row", "full_row")}

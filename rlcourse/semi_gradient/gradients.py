@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from rlcourse.linear import q_values
+from rlcourse.input_space.linear import q_values
 
 if TYPE_CHECKING:  # torch is imported lazily: the numpy half of this module should not pay for it
     import torch

@@ -1,11 +1,9 @@
-"""Benchmark of lecture part 5 / first half of part 6: two-point fits, no free lunch, RL example 1.
+"""Benchmark of lecture part 5: two-point fits and no free lunch (RL example 1: rlcourse.inductive_bias.bench).
 
 Exact results where they are exact: zero training error and exactly-zero constrained entries of
 the three strong biases; the no-free-lunch average ½ as an exact Fraction over all 256 functions
 on 3 bits and all 65 536 on 4 bits, for every learner; on each structured subset the learner whose
-bias matches is the best. RL example 1: episodes to learn (mean over seeds) of the one-hot and the
-18-feature coding on the task where the bias is right ("climb") and where it is wrong ("detour").
-The full run also times the lecture notebooks with nbclient.
+bias matches is the best. The full run also times the lecture notebook with nbclient.
 """
 from __future__ import annotations
 
@@ -15,15 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from rlcourse import nfl
-from rlcourse import sixteen_states as ss
-from rlcourse import two_point as tp
 from rlcourse.bench import Figure
+from rlcourse.no_free_lunch import nfl
+from rlcourse.no_free_lunch import two_point as tp
 
 X_TRAIN = np.array([1.0, 2.0])
 X_TEST = np.linspace(0.0, 4.0, 41)
 WOLPERT = "NFL: exactly 1/2 (Wolpert 1996)"
-LECTURES = ("05_no_free_lunch.ipynb", "06_inductive_bias_rl.ipynb")
 SUBSET_WINNERS = {"nearly constant": "majority", "simple (≤2 literals)": "MLP (8 tanh)",
                   "smooth": "nearest neighbour", "rough (parity-like)": "contrarian"}
 
@@ -112,46 +108,16 @@ def _nfl_figures(quick: bool) -> list[Figure]:
     return figures
 
 
-def _example1_figures(quick: bool) -> list[Figure]:
-    seeds = range(2) if quick else range(16)
-    config = ss.QLearningConfig(n_episodes=20) if quick else ss.QLearningConfig()
-    results = ss.run_example1(seeds=seeds, config=config)
-    mean = {t: {c: float(np.mean(r["episodes_to_learn"])) for c, r in by.items()} for t, by in results.items()}
-    onehot, feat = "one-hot (16)", "18 features"
-    reference = f"{len(seeds)} seeds, {config.n_episodes} episodes (never learned counts {config.n_episodes + 1})"
-    figures = []
-    for task in ss.TASKS:
-        for coding in (onehot, feat):
-            figures.append(Figure(f"example 1 '{task}': episodes to learn, {coding}", mean[task][coding],
-                                  "episodes", "", reference))
-    if not quick:
-        figures.append(Figure("example 1 'climb' (bias right): 18 features / one-hot episodes",
-                              mean["climb"][feat] / mean["climb"][onehot], "", "< 1", "",
-                              mean["climb"][feat] < mean["climb"][onehot]))
-        figures.append(Figure("example 1 'detour' (bias wrong): 18 features / one-hot episodes",
-                              mean["detour"][feat] / mean["detour"][onehot], "", "≥ 1", "",
-                              mean["detour"][feat] >= mean["detour"][onehot]))
-        start = time.perf_counter()
-        check = ss.example1_learning_check(ss.example1_features)
-        seconds = time.perf_counter() - start
-        figures.append(Figure(f"example1_learning_check(example1_features) passed={check['passed']}: time",
-                              seconds, "s", "≤ 5", "q7 budget", seconds <= 5 and check["passed"]))
-    return figures
-
-
-def _notebook_figures() -> list[Figure]:
+def notebook_figures(name: str) -> list[Figure]:
+    """The time lecture ``name`` takes to execute with nbclient (goal ≤ 20 s)."""
     from rlcourse.notebooks import execute
 
-    root = Path(__file__).resolve().parents[2] / "lectures"
-    figures = []
-    for name in LECTURES:
-        _, seconds = execute(root / name)
-        figures.append(Figure(f"lecture {name} execution time (nbclient)", seconds, "s", "≤ 20", "", seconds <= 20))
-    return figures
+    _, seconds = execute(Path(__file__).resolve().parents[2] / "lectures" / name)
+    return [Figure(f"lecture {name} execution time (nbclient)", seconds, "s", "≤ 20", "", seconds <= 20)]
 
 
 def run(quick: bool = False) -> list[Figure]:
-    figures = _two_point_figures() + _nfl_figures(quick) + _example1_figures(quick)
+    figures = _two_point_figures() + _nfl_figures(quick)
     if not quick:
-        figures += _notebook_figures()
+        figures += notebook_figures("05_no_free_lunch.ipynb")
     return figures

@@ -1,7 +1,7 @@
 """Figures of lecture part 1 (modelling the input space); every function returns a matplotlib Figure.
 
 A "model" below is a pair ``(weights, features)``: weights w of shape (n_actions, J) and a feature map
-``features(states (N, d)) -> (N, J)`` (e.g. :class:`rlcourse.features.FeatureMap`), so that
+``features(states (N, d)) -> (N, J)`` (e.g. :class:`rlcourse.input_space.features.FeatureMap`), so that
 Q(s, a) = Σ_j w_aj φ_j(s). The state space is 2-D (Mountain Car: position x, velocity v).
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Patch
 from matplotlib.ticker import MaxNLocator
 
-from rlcourse.features import FeatureMap
+from rlcourse.input_space.features import FeatureMap
 
 Model = tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]
 ACTION_NAMES = ("push left", "no push", "push right")

@@ -11,10 +11,10 @@ import gymnasium as gym
 import numpy as np
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.asplit import APresplitEnv, ASplitEnv, fixed_points, run_td, tail_average
-from rlcourse.baird import W0, baird_features, run_dp, run_off_policy_td
 from rlcourse.bench import Figure
-from rlcourse.tabular_limit import tabular_limit_gaps
+from rlcourse.semi_gradient.asplit import APresplitEnv, ASplitEnv, fixed_points, run_td, tail_average
+from rlcourse.semi_gradient.baird import W0, baird_features, run_dp, run_off_policy_td
+from rlcourse.semi_gradient.tabular_limit import tabular_limit_gaps
 
 LECTURE = Path(__file__).resolve().parents[2] / "lectures" / "02_semi_gradient.ipynb"
 

@@ -21,7 +21,7 @@ A2 → C (then reward 0), each with probability ½, everything else deterministi
   double-sampling residual-gradient algorithm does, since here it equals the naive one.
 
 The environments are :class:`FiniteMDPEnv` s: finite tables (P, R) that gymnasium samples from and that
-:func:`linear_mrp` turns into the exact expected-update problem of :mod:`rlcourse.gradients`.
+:func:`linear_mrp` turns into the exact expected-update problem of :mod:`rlcourse.semi_gradient.gradients`.
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from rlcourse.gradients import GRADIENTS_V, GradientKind, LinearMRP, fixed_point
+from rlcourse.semi_gradient.gradients import GRADIENTS_V, GradientKind, LinearMRP, fixed_point
 
 GAMMA = 1.0
 
@@ -176,7 +176,7 @@ def run_td(
     """Sample-based TD(0) on an episodic MRP (action 0): w ← w − α ∂E/∂w after every transition.
 
     ``gradient`` is ``"semi"`` (TD(0)), ``"full"`` (naive residual gradient) or a function with the
-    signature of :func:`rlcourse.gradients.semi_gradient_v` (e.g. a student's). The features are the
+    signature of :func:`rlcourse.semi_gradient.gradients.semi_gradient_v` (e.g. a student's). The features are the
     environment's, ``env.unwrapped.features[obs]``.
 
     Returns:

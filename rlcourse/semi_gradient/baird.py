@@ -22,8 +22,8 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from rlcourse.asplit import FiniteMDPEnv, linear_mrp
-from rlcourse.gradients import GRADIENTS_V, GradientKind, expected_trajectory
+from rlcourse.semi_gradient.asplit import FiniteMDPEnv, linear_mrp
+from rlcourse.semi_gradient.gradients import GRADIENTS_V, GradientKind, expected_trajectory
 
 DASHED, SOLID = 0, 1
 N_STATES, LOWER = 7, 6

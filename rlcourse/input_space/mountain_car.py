@@ -24,11 +24,11 @@ import numpy as np
 from gymnasium.envs.classic_control.mountain_car import MountainCarEnv
 from tqdm.auto import tqdm
 
-from rlcourse import features as _features
-from rlcourse import linear as _linear
-from rlcourse.features import FeatureMap
 from rlcourse.grading import probes as _probes
-from rlcourse.linear import SarsaLambda, TraceKind, batch_epsilon_greedy
+from rlcourse.input_space import features as _features
+from rlcourse.input_space import linear as _linear
+from rlcourse.input_space.features import FeatureMap
+from rlcourse.input_space.linear import SarsaLambda, TraceKind, batch_epsilon_greedy
 
 # Gymnasium's own constants, read from its env (not retyped).
 _GYM_MC = MountainCarEnv()

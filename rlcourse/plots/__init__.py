@@ -1,1 +1,0 @@
-"""Plotting functions of the course: each returns a matplotlib Figure (never shows it)."""

@@ -7,7 +7,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.semi_gradient.asplit import APresplitEnv, ASplitEnv, fixed_points, linear_mrp, run_td, tail_average
+from rlcourse.semi_gradient.asplit import APresplitEnv, ASplitEnv, fixed_points, run_td, tail_average
 from rlcourse.semi_gradient.baird import (
     ALPHA,
     BEHAVIOUR,
@@ -20,6 +20,7 @@ from rlcourse.semi_gradient.baird import (
     run_dp,
     run_off_policy_td,
 )
+from rlcourse.semi_gradient.finite_mdp import linear_mrp
 from rlcourse.semi_gradient.gradients import expected_gradient, expected_trajectory, semi_gradient_v
 
 ENVS = [("rlcourse/ASplit-v0", {}), ("rlcourse/APresplit-v0", {}), ("rlcourse/APresplit-v0", {"aliased": False}),

@@ -24,7 +24,8 @@ from rlcourse.grading.checks import CheckFailed
 from rlcourse.grading.wire import student_ref
 from rlcourse.input_space.mountain_car import real_array
 from rlcourse.semi_gradient import tabular_limit as tl
-from rlcourse.semi_gradient.asplit import GAMMA, APresplitEnv, ASplitEnv, linear_mrp, tail_average
+from rlcourse.semi_gradient.asplit import GAMMA, APresplitEnv, ASplitEnv, tail_average
+from rlcourse.semi_gradient.finite_mdp import linear_mrp
 
 
 def _real_array(value, shape: tuple, what: str) -> np.ndarray:
@@ -130,7 +131,7 @@ def asplit_expected(student, names: tuple[str, ...] = ("semi_gradient", "full_gr
 
         w ← w − α Σ_s d(s) Σ_s' P(s, s') g(w; x(s), R(s, s'), x(s'), s' terminal)
 
-    (d = expected visits per episode, :func:`rlcourse.semi_gradient.asplit.linear_mrp`), one request per sweep for all of
+    (d = expected visits per episode, :func:`rlcourse.semi_gradient.finite_mdp.linear_mrp`), one request per sweep for all of
     them; name → w after ``sweeps``."""
     env = _env(presplit)
     mrp = linear_mrp(env, GAMMA)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from rlcourse.semi_gradient.asplit import FiniteMDPEnv, linear_mrp
+from rlcourse.semi_gradient.finite_mdp import FiniteMDPEnv, linear_mrp
 from rlcourse.semi_gradient.gradients import GRADIENTS_V, GradientKind, expected_trajectory
 
 DASHED, SOLID = 0, 1

@@ -29,8 +29,13 @@ from rlcourse.dqn.train import DQNConfig, train_dqn
 from rlcourse.grading.checks import expect
 from rlcourse.grading.wire import is_number, student_ref
 
-LEARNING_CONFIG = DQNConfig()
-"""The shipped CartPole-v1 configuration, run up to 50 000 env steps per seed."""
+LEARNING_CONFIG = DQNConfig(env_id='CartPole-v1', max_episode_steps=None, total_steps=50000, hidden=(128, 128),
+                            lr=0.0023, gamma=0.99, batch_size=64, buffer_capacity=10000, learning_starts=1000,
+                            train_every=256, gradient_steps=128, target_update_every=256, tau=1.0, eps_start=1.0,
+                            eps_end=0.04, eps_duration=8000, double=False, huber=False, max_grad_norm=10.0,
+                            use_target_network=True, truncation_bootstraps=True, n_fixed_states=500, log_every=1000)
+"""The shipped CartPole-v1 configuration, run up to 50 000 env steps per seed, every field written out: tuning a
+:class:`DQNConfig` default for the lecture does not move the check."""
 LEARNING_SEEDS = (8, 7, 3)
 """The reference's three quickest of seeds 0-9 (below), quickest first: a majority of them takes 17 000 steps
 where seeds 0-2 took 39 000. The choice saves time, it does not favour the reference: the reference solves all

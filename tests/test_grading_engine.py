@@ -153,13 +153,10 @@ for i in range(4):
         pass
     time.sleep(0.005)  # a slow module: loads in other threads run in between
 '''
-HIDDEN_WITH_HELPERS = '''import importlib.util, time
-from pathlib import Path
-from rlcourse.grading.checks import check, collecting
+HIDDEN_WITH_HELPERS = '''import time
+from rlcourse.grading.checks import check, public_checks
 
-_spec = importlib.util.spec_from_file_location("helpers", Path(__file__).with_name("public.py"))
-with collecting("helpers", hidden=False):  # the public module's helpers, its checks not counted twice
-    _spec.loader.exec_module(importlib.util.module_from_spec(_spec))
+assert public_checks().__name__.endswith(".public")  # the public module's helpers, loaded once, not by path
 
 @check("q1", "hidden 0")
 def hidden(student):

@@ -1,20 +1,11 @@
 """Hidden checks of ex3 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
 from rlcourse.backgammon.rules import random_positions
 from rlcourse.backgammon.vnet import td_delta
-from rlcourse.grading.checks import check, collecting, expect_close
+from rlcourse.grading.checks import check, expect_close, public_checks
 
-# The public module's helpers, loaded by path (check modules are not a package); its checks register under a
-# throwaway key, so they are not counted twice.
-_spec = importlib.util.spec_from_file_location("rlcourse_checks_ex3_public_helpers",
-                                               Path(__file__).with_name("public.py"))
-_public = importlib.util.module_from_spec(_spec)
-with collecting("rlcourse_checks.ex3.public_helpers", hidden=False):
-    _spec.loader.exec_module(_public)
+_public = public_checks()  # the public module's helpers
 
 
 @check("q1", "positions from random games (contact, bar, bear-off), the player on roll to move", weight=2)

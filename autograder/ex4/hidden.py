@@ -1,19 +1,10 @@
 """Hidden checks of ex4 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
 from rlcourse.dqn.core import double_dqn_targets, dqn_targets, linear_epsilon
-from rlcourse.grading.checks import check, collecting, expect, expect_array, expect_close
+from rlcourse.grading.checks import check, expect, expect_array, expect_close, public_checks
 
-# The public module's helpers, loaded by path (check modules are not a package); its checks register under a
-# throwaway key, so they are not counted twice.
-_spec = importlib.util.spec_from_file_location("rlcourse_checks_ex4_public_helpers",
-                                               Path(__file__).with_name("public.py"))
-_public = importlib.util.module_from_spec(_spec)
-with collecting("rlcourse_checks.ex4.public_helpers", hidden=False):
-    _spec.loader.exec_module(_public)
+_public = public_checks()  # the public module's helpers
 TORCH_TOL, loss_case, probe, reference = _public.TORCH_TOL, _public.loss_case, _public.probe, _public.reference
 
 

@@ -1,24 +1,16 @@
 """Hidden checks of ex5 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
-import importlib.util
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 
-from rlcourse.grading.checks import check, collecting, expect, expect_array, expect_equal
+from rlcourse.grading.checks import check, expect, expect_array, expect_equal, public_checks
 from rlcourse.inductive_bias.sixteen_states import example1_features
 from rlcourse.no_free_lunch.nfl import off_training_set_accuracy
 from rlcourse.no_free_lunch.two_point import augment, fit_two_points, predict
 
 _RNG_SEED = 500
 
-# The public module's helpers, loaded by path (check modules are not a package); its checks register under a
-# throwaway key, so they are not counted twice.
-_spec = importlib.util.spec_from_file_location("rlcourse_checks_ex5_public_helpers",
-                                               Path(__file__).with_name("public.py"))
-_public = importlib.util.module_from_spec(_spec)
-with collecting("rlcourse_checks.ex5.public_helpers", hidden=False):
-    _spec.loader.exec_module(_public)
+_public = public_checks()  # the public module's helpers
 
 
 def _strong_fit(got, x, y, bias, call):

@@ -1,20 +1,11 @@
 """Hidden checks of ex6 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-from rlcourse.grading.checks import check, collecting, expect_array
+from rlcourse.grading.checks import check, expect_array, public_checks
 from rlcourse.navigation.env import PlaceCellArenaEnv
 from rlcourse.navigation.gabor import default_bank, gabor_amplitudes
 
-# The public module's helpers, loaded by path (check modules are not a package); its checks register under a
-# throwaway key, so they are not counted twice.
-_spec = importlib.util.spec_from_file_location("rlcourse_checks_ex6_public_helpers",
-                                               Path(__file__).with_name("public.py"))
-_public = importlib.util.module_from_spec(_spec)
-with collecting("rlcourse_checks.ex6.public_helpers", hidden=False):
-    _spec.loader.exec_module(_public)
+_public = public_checks()  # the public module's helpers
 
 
 @check("q1", "an even size, a short wavelength, a wide envelope")

@@ -48,6 +48,7 @@ class _Collector:
     label: str
     hidden: bool
     checks: list[Check] = field(default_factory=list)
+    public: Any = None  # while hidden checks load: the exercise's public check module, loaded for this grading
 
 
 # The collector of the check module being loaded in this thread (or task): each load has its own list, so
@@ -73,15 +74,24 @@ def check(question: str, name: str, weight: float = 1.0) -> Callable:
 
 
 @contextmanager
-def collecting(label: str, hidden: bool) -> Iterator[list[Check]]:
-    """Checks declared inside go to a fresh list (yielded), seen only by this thread; a nested ``collecting``
-    (a hidden module loading the public one for its helpers) keeps its checks out of the outer list."""
-    collector = _Collector(label, hidden)
+def collecting(label: str, hidden: bool, public: Any = None) -> Iterator[list[Check]]:
+    """Checks declared inside go to a fresh list (yielded), seen only by this thread; ``public``: the public
+    check module, which the hidden checks loading inside reach with :func:`public_checks`."""
+    collector = _Collector(label, hidden, public=public)
     token = _COLLECTOR.set(collector)
     try:
         yield collector.checks
     finally:
         _COLLECTOR.reset(token)
+
+
+def public_checks() -> Any:
+    """In a hidden check module, while it loads: the exercise's public check module (its helpers), the one this
+    grading loaded (one home for each helper; nothing is loaded twice or by path)."""
+    collector = _COLLECTOR.get()
+    if collector is None or collector.public is None:
+        raise RuntimeError("public_checks() is for a hidden check module while rlcourse loads it")
+    return collector.public
 
 
 # ---------------------------------------------------------------- comparisons

@@ -115,7 +115,7 @@ def load_checks(exercise: Exercise, hidden: bool) -> list[checks_mod.Check]:
 
     Each call executes the check modules afresh into a list of its own: calls from several threads at once
     (``rlcourse grade --jobs``) share no checks and no module state."""
-    found = []
+    found, public = [], None
     for kind in ("public", "hidden") if hidden else ("public",):
         path = exercise.checks_dir / f"{kind}.py"
         if not path.is_file():
@@ -125,9 +125,10 @@ def load_checks(exercise: Exercise, hidden: bool) -> list[checks_mod.Check]:
         key = f"rlcourse_checks.{exercise.id}.{kind}"
         spec = importlib.util.spec_from_file_location(key, path)
         module = importlib.util.module_from_spec(spec)
-        with checks_mod.collecting(key, hidden=kind == "hidden") as declared:
+        with checks_mod.collecting(key, hidden=kind == "hidden", public=public) as declared:
             spec.loader.exec_module(module)
         found.extend(declared)
+        public = module
     return found
 
 

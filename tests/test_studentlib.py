@@ -294,11 +294,11 @@ TWINS = {
         want[1] = -delta * phi
         want = [delta, *want.ravel()]""",
     "the Gabor bank's patch indices (ex6 q2)": """
-        from rlcourse.navigation.gabor import _patch_indices
+        from rlcourse.navigation.gabor import patch_indices
         rng = np.random.default_rng(0)
         image, kernels, locations = rng.random((12, 20)), rng.random((2, 3, 3)) + 1j * rng.random((2, 3, 3)), \
             np.array([[0, 0], [5, 19], [11, 7]])
-        rows, cols = _patch_indices(image.shape, locations, 3)
+        rows, cols = patch_indices(image.shape, locations, 3)
         got = np.abs(image[rows, cols].reshape(3, -1) @ kernels.reshape(2, -1).T)
         want = [[abs(sum(image[min(max(r + v, 0), 11), (c + u) % 20] * k[v + 1, u + 1]
                          for v in (-1, 0, 1) for u in (-1, 0, 1))) for k in kernels] for r, c in locations]""",

@@ -16,7 +16,7 @@ from rlcourse.navigation.check import (
     verdict,
     wired_functions,
 )
-from rlcourse.navigation.gabor import _patch_indices, gabor_amplitudes, gabor_kernel
+from rlcourse.navigation.gabor import gabor_amplitudes, gabor_kernel, patch_indices
 from rlcourse.navigation.view_cells import best_rotation, should_recruit
 
 # float64 throughout: the course's float32 fast paths differ from the exact sums by ~1e-7, so these
@@ -101,7 +101,7 @@ def _amplitude_hint(got, image, kernels, locations) -> str:
     flat_kernels = kernels.reshape(len(kernels), -1).T
 
     def complex_response(locs):
-        rows, cols = _patch_indices(image.shape, locs, kernels.shape[-1])
+        rows, cols = patch_indices(image.shape, locs, kernels.shape[-1])
         return image[rows, cols].reshape(len(locs), -1) @ flat_kernels
 
     response = complex_response(locations)

@@ -43,7 +43,7 @@ def gabor_kernel(size: int, wavelength: float, orientation: float, sigma: float)
     return envelope * np.exp(1j * 2 * np.pi * rotated / wavelength)
 
 
-def _patch_indices(shape: tuple[int, int], locations: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+def patch_indices(shape: tuple[int, int], locations: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
     """Row and column indices (n_locations, size, size) of the patch centred on each location."""
     half = (size - 1) // 2
     offset = np.arange(size) - half
@@ -60,7 +60,7 @@ def gabor_amplitudes(image: np.ndarray, kernels: np.ndarray, locations: np.ndarr
     kernels = np.asarray(kernels)
     kernels = kernels[None] if kernels.ndim == 2 else kernels
     locations = np.asarray(locations, dtype=int).reshape(-1, 2)
-    rows, cols = _patch_indices(image.shape, locations, kernels.shape[-1])
+    rows, cols = patch_indices(image.shape, locations, kernels.shape[-1])
     patches = np.asarray(image, dtype=float)[rows, cols].reshape(len(locations), -1)
     return np.abs(patches @ kernels.reshape(len(kernels), -1).T)
 
@@ -82,7 +82,7 @@ class GaborBank:
     def __post_init__(self):
         size = self.kernels.shape[-1]
         self.locations = np.asarray(self.locations, dtype=int)
-        rows, cols = _patch_indices(self.image_shape, self.locations, size)
+        rows, cols = patch_indices(self.image_shape, self.locations, size)
         self._flat_index = (rows * self.image_shape[1] + cols).reshape(len(self.locations), -1)
         flat = self.kernels.reshape(len(self.kernels), -1)
         # cosine and sine halves side by side in one real float32 matrix: one sgemm per view

@@ -125,12 +125,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_train_td_gammon(args: argparse.Namespace) -> int:
-    """Self-play TD(λ) exactly as the shipped net was trained: VNet(H, seed=S) (or the ``--init`` net),
-    then train_self_play(seed=S)."""
-    import numpy as np
-
-    from rlcourse.backgammon.train import train_self_play
-    from rlcourse.backgammon.vnet import VNet
+    """Self-play TD(λ) exactly as the shipped net was trained (:func:`rlcourse.backgammon.train.train_stage`)."""
+    from rlcourse.backgammon.train import train_stage
 
     problems = [msg for bad, msg in [
         (args.games < 1, f"--games must be at least 1 (got {args.games})"),
@@ -144,28 +140,13 @@ def cmd_train_td_gammon(args: argparse.Namespace) -> int:
         for msg in problems:
             print(f"error: {msg}", file=sys.stderr)
         return 2
-    stage = f"{args.games} games, seed {args.seed}, alpha {args.alpha:g}, lambda {args.lam:g}"
-    if args.init is None:
-        net, games_before, stages = VNet(args.hidden, seed=args.seed), 0, [stage]
-    else:  # a further stage (e.g. a smaller step size) from a saved net; its own seed gives its dice
-        try:
-            net = VNet.load(args.init)
-            with np.load(args.init) as f:
-                games_before = int(f["games"]) if "games" in f.files else 0
-                stages = [str(x) for x in f["stages"]] if "stages" in f.files else []
-        except (OSError, KeyError, ValueError) as exc:
-            print(f"error: --init {args.init} is not a saved V-network ({exc})", file=sys.stderr)
-            return 2
-        stages.append(stage)
-    ckpt = args.out.with_name(args.out.stem + "_checkpoints") if args.checkpoint_every else None
-    log = train_self_play(net, args.games, seed=args.seed, alpha=args.alpha, lam=args.lam, progress=True,
-                          checkpoint_every=args.checkpoint_every, checkpoint_dir=ckpt)
-    net.save(args.out, games=games_before + log.games, seed=args.seed, alpha=args.alpha, lam=args.lam,
-             stages=np.array(stages))
-    print(json.dumps({"out": str(args.out), "games": games_before + log.games, "seed": args.seed, "alpha": args.alpha,
-                      "lam": args.lam, "hidden": args.hidden, "seconds": round(log.seconds, 1),
-                      "games_per_second": round(log.games_per_second, 1), "wins_player0": log.wins0,
-                      "checkpoints": log.checkpoints}))
+    try:
+        summary = train_stage(args.out, args.games, args.seed, args.alpha, args.lam, args.hidden, args.init,
+                              args.checkpoint_every)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(summary))
     return 0
 
 

@@ -134,3 +134,30 @@ def train_self_play(net: VNet, games: int, seed: int, alpha: float = 0.1, lam: f
             log.checkpoints.append(str(path))
     log.seconds += time.perf_counter() - t0
     return log
+
+
+def train_stage(out: Path, games: int, seed: int, alpha: float, lam: float, hidden: int, init: Path | None = None,
+                checkpoint_every: int = 0) -> dict:
+    """One training stage of ``rlcourse train td-gammon``, exactly as the shipped net was trained: VNet(hidden,
+    seed) (or the saved net ``init``: a further stage, e.g. with a smaller α, whose own seed gives its dice),
+    then :func:`train_self_play`; saved to ``out`` with every stage so far written in it. Returns the summary
+    the command prints. Raises ValueError when ``init`` is not a saved V-network."""
+    stage = f"{games} games, seed {seed}, alpha {alpha:g}, lambda {lam:g}"
+    if init is None:
+        net, games_before, stages = VNet(hidden, seed=seed), 0, [stage]
+    else:
+        try:
+            net = VNet.load(init)
+            with np.load(init) as f:
+                games_before = int(f["games"]) if "games" in f.files else 0
+                stages = [str(x) for x in f["stages"]] if "stages" in f.files else []
+        except (OSError, KeyError, ValueError) as exc:
+            raise ValueError(f"--init {init} is not a saved V-network ({exc})") from None
+        stages.append(stage)
+    checkpoints = out.with_name(out.stem + "_checkpoints") if checkpoint_every else None
+    log = train_self_play(net, games, seed=seed, alpha=alpha, lam=lam, progress=True,
+                          checkpoint_every=checkpoint_every, checkpoint_dir=checkpoints)
+    net.save(out, games=games_before + log.games, seed=seed, alpha=alpha, lam=lam, stages=np.array(stages))
+    return {"out": str(out), "games": games_before + log.games, "seed": seed, "alpha": alpha, "lam": lam,
+            "hidden": hidden, "seconds": round(log.seconds, 1), "games_per_second": round(log.games_per_second, 1),
+            "wins_player0": log.wins0, "checkpoints": log.checkpoints}

@@ -38,7 +38,7 @@ def test_should_recruit_counts_strong_responses():
 
 def test_population_distances_match_best_rotation_and_give_the_gaze():
     bank, layout = default_bank(), load_layout("empty")
-    views = lambda p, h: vc.normalise(bank.responses(panoramic_view(layout, np.asarray(p, float), h)))
+    views = lambda p, h: vc.normalize(bank.responses(panoramic_view(layout, np.asarray(p, float), h)))
     cells = vc.ViewCells(azimuth_step=2 * np.pi / 45)
     for p, h in [([20, 20], 0.0), ([60, 40], 2.0), ([40, 10], 4.0)]:
         cells.recruit(views(p, h), gaze=h, position=np.asarray(p, float))

@@ -511,7 +511,8 @@ def learning_statistic(steps: np.ndarray, last: int = LEARNING_CHECK["last"]) ->
 # ----------------------------------------------------------------------------------------------------------
 
 @dataclass
-class TrainResult:
+class SarsaRuns:
+    """R training runs of SARSA(λ) on Mountain Car (R = 1 for the plain loop)."""
     steps: np.ndarray        # (R, episodes) steps per episode
     weights: np.ndarray      # (R, n_actions, J) final weights
     features: FeatureMap
@@ -554,7 +555,7 @@ def run_sarsa_lambda(
     epsilon: float = DEFAULTS["epsilon"],
     trace: TraceKind = DEFAULTS["trace"],
     max_steps: int = 10_000,
-) -> TrainResult:
+) -> SarsaRuns:
     """SARSA(λ) in a plain one-run-at-a-time loop on a gymnasium env (the baseline the batch version beats).
 
     Same rule and conventions as :func:`train_sarsa_lambda`, written for one run with (n_actions, J) arrays.
@@ -582,7 +583,7 @@ def run_sarsa_lambda(
                 break
             phi, a = phi_next, a_next
         steps[episode] = t
-    return TrainResult(steps[None], w[None], features)
+    return SarsaRuns(steps[None], w[None], features)
 
 
 def train_sarsa_lambda(
@@ -599,7 +600,7 @@ def train_sarsa_lambda(
     init: float = 0.0,
     max_steps: int = 10_000,
     progress: bool = False,
-) -> TrainResult:
+) -> SarsaRuns:
     """SARSA(λ) on Mountain Car without a step cap, ``n_runs`` independent runs stepped together.
 
     Each run has its own weights, traces, car and episode counter; a run that ends an episode is reset
@@ -646,7 +647,7 @@ def train_sarsa_lambda(
                 active = episode < episodes
                 bar.update(int(done.sum()))
             phi, action = phi_next, action_next
-    return TrainResult(steps, agent.weights.copy(), features)
+    return SarsaRuns(steps, agent.weights.copy(), features)
 
 
 BLOCK_RUNS = 50  # runs simulated together in one process by learning_curves

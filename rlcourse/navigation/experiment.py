@@ -26,7 +26,7 @@ from rlcourse.navigation.arena import N_ACTIONS, shortest_path_steps
 from rlcourse.navigation.camera import Camera
 from rlcourse.navigation.env import PlaceCellArenaEnv
 from rlcourse.navigation.gabor import default_bank
-from rlcourse.navigation.view_cells import ViewCells, normalise
+from rlcourse.navigation.view_cells import ViewCells, normalize
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,7 @@ def explore(env: PlaceCellArenaEnv, cells: ViewCells, n_steps: int, rng: np.rand
     action = int(rng.integers(N_ACTIONS))
     positions = [info["position"]]
     for _ in range(n_steps):
-        cells.observe(normalise(features), info["heading"], info["position"])
+        cells.observe(normalize(features), info["heading"], info["position"])
         before = info["position"]
         features, _, _, _, info = env.step(action)
         positions.append(info["position"])
@@ -143,7 +143,7 @@ def run_trial(env: PlaceCellArenaEnv, cells: ViewCells, agent: ActionCells, conf
     features, info = env.reset(seed=int(rng.integers(2**31)))
     shortest = shortest_path_steps(env.arena, info["position"])
     positions = [info["position"]]
-    phi = _unit(cells.observe(normalise(features), info["heading"], info["position"], learn=config.recruit_in_trials))
+    phi = _unit(cells.observe(normalize(features), info["heading"], info["position"], learn=config.recruit_in_trials))
     action = agent.act(phi, rng)
     agent.reset_traces()
     for step in range(1, config.max_trial_steps + 1):
@@ -153,7 +153,7 @@ def run_trial(env: PlaceCellArenaEnv, cells: ViewCells, agent: ActionCells, conf
             if learn:
                 agent.learn(phi, action, reward, None, None)
             return step, True, np.array(positions), shortest
-        phi_next = _unit(cells.observe(normalise(features), info["heading"], info["position"],
+        phi_next = _unit(cells.observe(normalize(features), info["heading"], info["position"],
                                        learn=config.recruit_in_trials))
         next_action = agent.act(phi_next, rng)
         if learn:
@@ -259,7 +259,7 @@ def greedy_direction_map(result: NavigationResult, spacing: float = 5.0, heading
             point = np.array([x, y])
             if env.arena.is_free(point[None])[0] and not env.arena.in_goal(point):
                 env.arena.place(point, heading=heading)
-                phi = _unit(result.view_cells.activities(normalise(env._observe())))
+                phi = _unit(result.view_cells.activities(normalize(env._observe())))
                 points.append(point), actions.append(int(np.argmax(result.action_cells.q_values(phi))))
     return np.array(points), np.array(actions)
 

@@ -65,7 +65,7 @@ def plot_view_cells(result: NavigationResult, cells: Sequence[int] = ()) -> Figu
     """Where the view cells were recruited, and the activity field of a few of them over the arena."""
     from rlcourse.navigation.env import PlaceCellArenaEnv
     from rlcourse.navigation.experiment import make_env
-    from rlcourse.navigation.view_cells import normalise
+    from rlcourse.navigation.view_cells import normalize
 
     env: PlaceCellArenaEnv = make_env(result.config, result.functions)
     cells = list(cells) or list(np.linspace(0, result.n_cells - 1, 3).astype(int))
@@ -76,7 +76,7 @@ def plot_view_cells(result: NavigationResult, cells: Sequence[int] = ()) -> Figu
         for k, x in enumerate(xs):
             if env.arena.is_free(np.array([[x, y]]))[0]:
                 env.arena.place(np.array([x, y]), heading=0.0)
-                phi = result.view_cells.activities(normalise(env._observe()))
+                phi = result.view_cells.activities(normalize(env._observe()))
                 fields[:, i, k] = phi[cells]
     fig = Figure(figsize=(4 * (len(cells) + 1), 3.4), layout="constrained")
     axes = fig.subplots(1, len(cells) + 1)

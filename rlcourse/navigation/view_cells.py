@@ -50,7 +50,7 @@ def signed_shift(shift: np.ndarray | int, n: int) -> np.ndarray:
     return (np.asarray(shift) + n // 2) % n - n // 2
 
 
-def normalise(features: np.ndarray) -> np.ndarray:
+def normalize(features: np.ndarray) -> np.ndarray:
     """F / ‖F‖: a view's responses without its overall contrast (distances then lie in [0, 2])."""
     features = np.asarray(features, dtype=np.float32)
     return features / max(float(np.linalg.norm(features)), 1e-12)

@@ -1,13 +1,14 @@
 """Hidden checks of ex2 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
 import numpy as np
 
-from rlcourse.grading.checks import check, expect, expect_array, expect_close
+from rlcourse.grading.checks import check, expect, expect_array, expect_close, public_checks
 from rlcourse.grading.harness_ex2 import asplit_expected, batch_loss_gradient, loss_gradients, tabular_limit
-from rlcourse.semi_gradient.asplit import APresplitEnv, ASplitEnv, fixed_points
+from rlcourse.semi_gradient.asplit import APresplitEnv, fixed_points
 from rlcourse.semi_gradient.gradients import full_gradient, semi_gradient, td_error
 from rlcourse.semi_gradient.tabular_limit import tabular_limit_gaps
 
-F32_TOL = dict(atol=1e-6, rtol=1e-5)
+_public = public_checks()  # the public module's helpers
+F32_TOL = _public.TORCH_TOL
 
 
 def _random_transitions(seed, n=8, n_actions=4, n_features=7):
@@ -88,23 +89,12 @@ def hidden_limit_other_chain(student):
            f"the smallest width; gap {got.full_row_other[-1]:.3g}", call=call)
 
 
-_SPLIT = {kind: np.round(v, 9) + 0.0 for kind, v in fixed_points(ASplitEnv()).items()}
-
-
-def _bc_close(got, kind, call):
-    want = _SPLIT[kind][1:]
-    got = np.asarray(got, dtype=float)
-    expect(got.shape == (3,) and bool(np.all(np.abs(got[1:] - want) <= 0.02)),
-           f"expected v(B), v(C) = {want[0]:.3g}, {want[1]:.3g} (within 0.02), got v(A), v(B), v(C) = "
-           f"{np.round(got, 4).tolist()}", call=call)
-
-
 @check("q6", "noise-free expected updates: semi -> 1, 0 and full -> 3/4, 1/4")
 def hidden_asplit_expected(student):
     got = asplit_expected(student)
     for kind in ("semi", "full"):
-        _bc_close(got[f"{kind}_gradient"], kind,
-                  f"expected updates on A-split with your {kind}_gradient, 300 sweeps, alpha 0.5")
+        _public._expect_bc(got[f"{kind}_gradient"], kind,
+                           f"expected updates on A-split with your {kind}_gradient, 300 sweeps, alpha 0.5", hint="")
 
 
 @check("q6", "A-presplit (deterministic): both gradients find the true values")

@@ -192,6 +192,7 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                    isolate: bool = True) -> QuestionResult:
     started = time.perf_counter()
     results: list[CheckResult] = []
+    hints: dict[int, str] = {}  # result index -> the failed check's hint (a hidden check shows students only that)
     fatal: StudentError | None = None
     limits = Limits(seconds=exercise.time_limit_of(question), call_seconds=exercise.call_limit,
                     memory_mb=exercise.memory_mb)
@@ -213,8 +214,8 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                 chk.fn(student)
                 results.append(CheckResult(chk.name, "pass", "", chk.weight, chk.hidden))
             except checks_mod.CheckFailed as failed:
-                results.append(_student_view(CheckResult(chk.name, "fail", str(failed), chk.weight, chk.hidden),
-                                             failed.hint))
+                hints[len(results)] = failed.hint
+                results.append(CheckResult(chk.name, "fail", str(failed), chk.weight, chk.hidden))
             except StudentError as err:
                 message = err.message
                 trace = err.traceback
@@ -231,7 +232,7 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
                 results.append(CheckResult(chk.name, "error", f"the check itself failed ({exc!r}); "
                                            "please tell the course staff", chk.weight, chk.hidden))
         longest_call = student.longest_call
-    results = [r if r.detail else _student_view(r) for r in results]
+    results = [_student_view(r, hints.get(k, "")) for k, r in enumerate(results)]
     total = sum(r.weight for r in results if r.verdict != "instructor")
     earned = sum(r.weight for r in results if r.verdict == "pass")
     points = round(question.points * earned / total, 4) if total else 0.0

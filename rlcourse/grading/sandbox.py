@@ -141,10 +141,10 @@ class StudentProcess:
     def _write(self, message: dict) -> None:
         if self.proc.poll() is not None:
             raise self._death()
-        calling = message.get("op") != "load" and self.limits.call_seconds is not None
-        self._sent_at = time.monotonic() if message.get("op") != "load" else None
-        self._wait_until = min(self.deadline, time.monotonic() + self.limits.call_seconds) if calling \
-            else self.deadline
+        is_call = message.get("op") != "load"
+        self._sent_at = time.monotonic() if is_call else None
+        self._wait_until = min(self.deadline, time.monotonic() + self.limits.call_seconds) \
+            if is_call and self.limits.call_seconds is not None else self.deadline
         try:
             self.proc.stdin.write(wire.dumps(message))
             self.proc.stdin.flush()

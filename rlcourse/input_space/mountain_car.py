@@ -325,7 +325,10 @@ def _lockstep_runs(steps_fn, runs, live, steps, problem: _Problem, time_budget) 
         _keep_pace(time.perf_counter() - start, done, time_budget)
 
 
-def _close(got: np.ndarray, want: np.ndarray, rtol: float = 1e-6, atol: float = 1e-9) -> bool:
+RTOL, ATOL = 1e-6, 1e-9  # a verified value's tolerance; actions within it of the best one are ties
+
+
+def _close(got: np.ndarray, want: np.ndarray, rtol: float = RTOL, atol: float = ATOL) -> bool:
     """``np.allclose(got, want, rtol, atol)``, its test done directly first: allclose's own checks cost more
     than the whole step here, and only a value that fails the direct test (a wrong one, or an inf) needs them."""
     if (np.abs(got - want) <= atol + rtol * np.abs(want)).all():
@@ -382,7 +385,7 @@ def _plan_step(run: _Run, problem: _Problem, follows: bool) -> _Planned:
     ``follows``: the batch holds the run's previous step."""
     phi = _features.rbf_features(run.obs, problem.centers, problem.widths)
     q = _linear.q_values(run.weights, phi)
-    greedy = np.flatnonzero(q.max() - q <= 1e-9 + 1e-6 * abs(q.max()))  # _close's tolerance
+    greedy = np.flatnonzero(q.max() - q <= ATOL + RTOL * abs(q.max()))
     return _Planned(f"episode {run.episode + 1}, step {run.t + 1}", _ask_at(run, follows), phi, q,
                     int(greedy[0]) if len(greedy) == 1 else None)
 

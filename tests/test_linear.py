@@ -1,10 +1,10 @@
-"""Linear Q-values, ε-greedy, the SARSA(0) step and the batch SARSA(λ) agent."""
+"""Linear Q-values, the SARSA(0) step and the batch SARSA(λ) agent."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from rlcourse.input_space.linear import SarsaLambda, batch_epsilon_greedy, epsilon_greedy, q_values, sarsa_update
+from rlcourse.input_space.linear import SarsaLambda, q_values, sarsa_update
 
 
 def test_q_values_known_and_shapes():
@@ -15,32 +15,6 @@ def test_q_values_known_and_shapes():
     q = q_values(w, batch)
     assert q.shape == (3, 2)
     np.testing.assert_allclose(q, [[8.0, 0.5], [16.0, 1.0], [0.0, 0.0]])
-
-
-def test_epsilon_greedy_zero_is_greedy_and_one_is_uniform():
-    rng = np.random.default_rng(0)
-    q = np.array([0.0, 3.0, -1.0])
-    assert all(epsilon_greedy(q, 0.0, rng) == 1 for _ in range(100))
-    counts = np.bincount([epsilon_greedy(q, 1.0, rng) for _ in range(6000)], minlength=3)
-    np.testing.assert_allclose(counts / 6000, 1 / 3, atol=0.03)
-
-
-def test_epsilon_greedy_rate_and_ties():
-    rng = np.random.default_rng(1)
-    q = np.array([0.0, 3.0, -1.0])
-    n = 20_000
-    picks = np.array([epsilon_greedy(q, 0.3, rng) for _ in range(n)])
-    # P(greedy) = 1 - ε + ε/3 = 0.8; P(each other) = 0.1; binomial sd ≈ 0.003
-    np.testing.assert_allclose(np.bincount(picks, minlength=3) / n, [0.1, 0.8, 0.1], atol=0.015)
-    tied = np.array([epsilon_greedy(np.array([2.0, 2.0, 1.0]), 0.0, rng) for _ in range(4000)])
-    np.testing.assert_allclose(np.bincount(tied, minlength=3) / 4000, [0.5, 0.5, 0.0], atol=0.03)
-    assert isinstance(epsilon_greedy(q, 0.0, rng), int)
-
-
-def test_epsilon_greedy_is_reproducible():
-    q = np.zeros(3)
-    a = [epsilon_greedy(q, 0.5, np.random.default_rng(7)) for _ in range(5)]
-    assert len(set(a)) == 1
 
 
 def test_sarsa_update_known_value_and_no_mutation():
@@ -67,15 +41,6 @@ def test_sarsa_uses_the_next_action_not_the_max():
     phi = np.array([1.0, 0.0])
     new = sarsa_update(w, phi, 0, 0.0, phi, 0, False, alpha=1.0, gamma=1.0)
     np.testing.assert_allclose(new, w)  # δ = 0 + Q(s',0) − Q(s,0) = 0; Q-learning would use 10
-
-
-def test_batch_epsilon_greedy():
-    rng = np.random.default_rng(3)
-    q = np.tile([[1.0, 1.0, 0.0]], (30_000, 1))
-    a = batch_epsilon_greedy(q, 0.0, rng)
-    np.testing.assert_allclose(np.bincount(a, minlength=3) / len(a), [0.5, 0.5, 0.0], atol=0.015)
-    a = batch_epsilon_greedy(q, 0.3, rng)
-    np.testing.assert_allclose(np.bincount(a, minlength=3) / len(a), [0.45, 0.45, 0.1], atol=0.015)
 
 
 @pytest.mark.parametrize("trace", ["accumulating", "replacing"])

@@ -11,6 +11,7 @@ from rlcourse.grading.harness_ex1 import LocalStudent, student_steps
 from rlcourse.input_space import features as F
 from rlcourse.input_space import linear as L
 from rlcourse.input_space import mountain_car as mc
+from rlcourse.policies import epsilon_greedy
 
 
 def test_constants_are_gymnasiums():
@@ -99,7 +100,7 @@ def test_greedy_evaluation_equals_a_direct_gymnasium_rollout():
     assert np.all((returns > -200) & (returns < -80))  # energy pumping reaches the goal in ~100-120 steps
 
 
-REFERENCES = dict(rbf_features=F.rbf_features, q_values=L.q_values, epsilon_greedy=L.epsilon_greedy,
+REFERENCES = dict(rbf_features=F.rbf_features, q_values=L.q_values, epsilon_greedy=epsilon_greedy,
                   sarsa_update=L.sarsa_update)
 
 
@@ -132,7 +133,7 @@ def _last_tie(q, epsilon, rng):  # a correct greedy choice that breaks ties diff
     return int(np.flatnonzero(q == q.max())[-1])
 
 
-@pytest.mark.parametrize("epsilon_greedy", [L.epsilon_greedy, _last_tie])
+@pytest.mark.parametrize("epsilon_greedy", [epsilon_greedy, _last_tie])
 def test_a_verified_run_is_the_lockstep_run_of_a_correct_student(epsilon_greedy):
     """The grader's run (the references' steps, the student's values compared, the student's choice at ties)
     gives the steps the student's own functions give in lock step, in far fewer round trips."""
@@ -182,7 +183,7 @@ def test_run_sarsa_uses_the_plugged_functions_and_stops_on_divergence():
 
     def eps(qv, e, rng):
         calls["eps"] += 1
-        return L.epsilon_greedy(qv, e, rng)
+        return epsilon_greedy(qv, e, rng)
 
     def exploding_update(w, phi, a, r, phi_next, a_next, term, alpha, gamma):
         calls["update"] += 1
@@ -208,7 +209,7 @@ def test_a_run_stops_at_its_step_budget():
 
 @pytest.mark.parametrize("update", [lambda w, *args: w, lambda w, *args: np.zeros_like(w)])
 def test_a_run_whose_weights_do_not_change_stops_after_its_first_episode(update):
-    steps = _run(mc.local_steps(F.rbf_features, L.q_values, L.epsilon_greedy, update), seeds=(0,), episodes=5)
+    steps = _run(mc.local_steps(F.rbf_features, L.q_values, epsilon_greedy, update), seeds=(0,), episodes=5)
     assert steps[0, 0] <= 1000 and np.all(steps[0, 1:] == 1000)
 
 
@@ -228,7 +229,7 @@ def test_a_value_of_the_wrong_kind_says_which_function_returned_it(wrong, messag
 
 def test_learning_check_passes_with_references_and_fails_with_one_width_for_both_dimensions():
     cfg = mc.LEARNING_CHECK
-    steps = mc.learning_check(F.rbf_features, L.q_values, L.epsilon_greedy, L.sarsa_update)
+    steps = mc.learning_check(F.rbf_features, L.q_values, epsilon_greedy, L.sarsa_update)
     assert steps.shape == (len(cfg["seeds"]), cfg["episodes"])
     assert mc.learning_statistic(steps) == pytest.approx(139.7, abs=0.05)  # the value recorded in LEARNING_CHECK
     assert np.all(steps[:, -cfg["last"]:].mean(axis=1) < 0.8 * cfg["threshold"])  # every seed, with margin
@@ -238,7 +239,7 @@ def test_learning_check_passes_with_references_and_fails_with_one_width_for_both
         d = np.asarray(states)[..., None, :] - centers
         return np.exp(-0.5 * np.sum(d ** 2, axis=-1) / widths[0] ** 2)
 
-    wrong = mc.learning_check(one_width, L.q_values, L.epsilon_greedy, L.sarsa_update, seeds=(0,), episodes=10)
+    wrong = mc.learning_check(one_width, L.q_values, epsilon_greedy, L.sarsa_update, seeds=(0,), episodes=10)
     assert mc.learning_statistic(wrong) > cfg["threshold"]
 
 

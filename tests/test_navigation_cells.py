@@ -91,17 +91,6 @@ def test_ring_factor_neighbours_learn_at_a_reduced_rate():
     np.testing.assert_array_equal(ac.ring_factor(4, 120, 0.0, 0.5), np.eye(120)[4])
 
 
-def test_policies():
-    rng = np.random.default_rng(3)
-    q = np.zeros(120)
-    q[[7, 9]] = 1.0
-    picks = {ac.epsilon_greedy(q, 0.0, rng) for _ in range(50)}
-    assert picks == {7, 9}                                     # ties broken at random
-    assert len({ac.epsilon_greedy(q, 1.0, rng) for _ in range(200)}) > 50
-    soft = [ac.softmax_action(q, 100.0, rng) for _ in range(100)]
-    assert set(soft) <= {7, 9}
-
-
 def test_sarsa_lambda_step_equals_ring_update_without_traces():
     cells = ac.ActionCells(alpha=0.5, gamma=0.9, lam=0.0, width=4.0)
     phi, phi_next = np.array([1.0, 0.2]), np.array([0.1, 0.9])

@@ -247,17 +247,13 @@ TWINS = {
         want[1] += 0.1 * want_delta * phi
         want = [*want.ravel(), want_delta]""",
     "batch ε-greedy (ex1 q3)": """
-        from rlcourse.input_space.linear import batch_epsilon_greedy
+        from rlcourse.policies import batch_epsilon_greedy
         got = batch_epsilon_greedy(np.array([[0.1, 0.7, 0.3]]), 0.0, np.random.default_rng(0))[0]
         want = 1""",
-    "the robot's ε-greedy (ex1 q3)": """
-        from rlcourse.navigation.action_cells import epsilon_greedy
-        got = [epsilon_greedy(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
-        want = [ref_eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]""",
-    "the 16-state task's greedy choice (ex1 q3)": """
-        from rlcourse.inductive_bias.sixteen_states import _greedy
+    "the greedy choice inside ε-greedy (ex1 q3)": """
+        from rlcourse.policies import greedy
         def eps(q, epsilon, rng):
-            return int(rng.integers(len(q))) if rng.random() < epsilon else _greedy(q, np.ones(len(q)), rng)
+            return int(rng.integers(len(q))) if rng.random() < epsilon else greedy(q, rng)
         got = [eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
         want = [ref_eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]""",
     "MSE without the ½ (ex4 q4)": """

@@ -42,6 +42,8 @@ import numpy as np
 from gymnasium import spaces
 from tqdm.auto import tqdm
 
+from rlcourse.policies import epsilon_greedy
+
 N_ROWS, N_COLS = 4, 4
 N_STATES = N_ROWS * N_COLS        # 16 board states; state = N_COLS·row + column, row 0 at the bottom
 GOAL = N_STATES                   # the 17th, terminal state
@@ -247,13 +249,6 @@ class QLearningConfig:
     slack: int = 2            # 'learned': greedy walks need at most shortest path + slack steps
 
 
-def _greedy(q: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> int:
-    """argmax of q over the available actions (mask = 1), ties broken uniformly at random."""
-    q = np.where(mask > 0, q, -np.inf)
-    best = np.flatnonzero(q == q.max())
-    return int(best[0]) if len(best) == 1 else int(rng.choice(best))
-
-
 def distance_to_goal(task: str = "climb") -> np.ndarray:
     """Fewest steps from each state to the goal (breadth-first search backwards from it); shape (17,)."""
     next_state = _transition_tables(task)
@@ -360,11 +355,7 @@ def linear_q_learning(
         state, info = env.reset(seed=seed if episode == 0 else None)
         done = False
         while not done:
-            mask = info["action_mask"]
-            if rng.random() < config.epsilon:
-                action = int(rng.choice(np.flatnonzero(mask)))
-            else:
-                action = _greedy(weights @ table[state], mask, rng)
+            action = epsilon_greedy(weights @ table[state], config.epsilon, rng, info["action_mask"])
             next_state, reward, terminated, truncated, info = env.step(action)
             q_learning_update(weights, table[state], action, reward, table[next_state], info["action_mask"],
                               terminated, config.alpha, config.gamma)

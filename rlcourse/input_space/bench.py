@@ -22,6 +22,7 @@ from rlcourse.bench import Figure
 from rlcourse.input_space import features as F
 from rlcourse.input_space import linear as L
 from rlcourse.input_space import mountain_car as mc
+from rlcourse.policies import epsilon_greedy
 
 
 def _learning(n_runs: int, episodes: int) -> list[Figure]:
@@ -83,7 +84,7 @@ def _speed(n_runs: int, episodes: int, n_jobs: int, plain_runs: int, plain_episo
 
 def _learning_check(seeds: tuple[int, ...], episodes: int) -> list[Figure]:
     cfg = mc.LEARNING_CHECK
-    steps, seconds = mc.time_it(mc.learning_check, F.rbf_features, L.q_values, L.epsilon_greedy, L.sarsa_update,
+    steps, seconds = mc.time_it(mc.learning_check, F.rbf_features, L.q_values, epsilon_greedy, L.sarsa_update,
                                 seeds=seeds, episodes=episodes)
     stat = mc.learning_statistic(steps)
     return [

@@ -5,8 +5,8 @@
     −∂E/∂w_a    = δ φ(s),   δ = r + γ Q(s', a') − Q(s, a)             (δ = r − Q(s, a) at a terminal step)
 
 so one semi-gradient SARSA(0) step is w_a ← w_a + α δ φ(s) for the action a that was taken, and
-nothing else changes. :func:`q_values`, :func:`epsilon_greedy` and :func:`sarsa_update` are the
-references of the exercise ex1 (q2–q4). :class:`SarsaLambda` is the same rule with eligibility
+nothing else changes. :func:`q_values` and :func:`sarsa_update` are the references of the exercise ex1 (q2,
+q4; its q3, ε-greedy, is :func:`rlcourse.policies.epsilon_greedy`). :class:`SarsaLambda` is the same rule with eligibility
 traces, vectorised over R independent runs (weights of shape (R, n_actions, J)).
 """
 from __future__ import annotations
@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+
+from rlcourse.policies import batch_epsilon_greedy
 
 TraceKind = Literal["accumulating", "replacing"]
 
@@ -30,19 +32,6 @@ def q_values(weights: np.ndarray, phi: np.ndarray) -> np.ndarray:
         shape (n_actions,) for one state, (N, n_actions) for a batch.
     """
     return np.asarray(phi) @ np.asarray(weights).T
-
-
-def epsilon_greedy(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> int:
-    """ε-greedy choice: with probability ε a uniformly random action, else argmax_a q[a].
-
-    Ties between greedy actions are broken uniformly at random (with Q = 0 at the start every action
-    is greedy; always taking the first one would be a systematic bias, not exploration).
-    """
-    q = np.asarray(q)
-    if rng.random() < epsilon:
-        return int(rng.integers(len(q)))
-    greedy = np.flatnonzero(q == q.max())
-    return int(greedy[0]) if len(greedy) == 1 else int(rng.choice(greedy))
 
 
 def sarsa_update(
@@ -70,20 +59,6 @@ def sarsa_update(
     new_weights = weights.copy()
     new_weights[action] += alpha * (target - q_sa) * np.asarray(phi)
     return new_weights
-
-
-def batch_epsilon_greedy(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> np.ndarray:
-    """:func:`epsilon_greedy` for R runs at once: q (R, n_actions) → actions (R,), ties broken at random.
-
-    A random key in [0, 1) added only to the tied maxima picks one of them uniformly.
-    """
-    n_runs, n_actions = q.shape
-    is_max = q == q.max(axis=1, keepdims=True)
-    greedy = np.argmax(is_max + rng.random(q.shape) * is_max, axis=1)
-    if epsilon <= 0:
-        return greedy
-    explore = rng.random(n_runs) < epsilon
-    return np.where(explore, rng.integers(n_actions, size=n_runs), greedy)
 
 
 @dataclass

@@ -28,7 +28,8 @@ from rlcourse.grading import probes as _probes
 from rlcourse.input_space import features as _features
 from rlcourse.input_space import linear as _linear
 from rlcourse.input_space.features import FeatureMap
-from rlcourse.input_space.linear import SarsaLambda, TraceKind, batch_epsilon_greedy
+from rlcourse.input_space.linear import SarsaLambda, TraceKind
+from rlcourse.policies import batch_epsilon_greedy
 
 # Gymnasium's own constants, read from its env (not retyped).
 _GYM_MC = MountainCarEnv()
@@ -559,34 +560,30 @@ def run_sarsa_lambda(
     trace: TraceKind = DEFAULTS["trace"],
     max_steps: int = 10_000,
 ) -> SarsaRuns:
-    """SARSA(λ) in a plain one-run-at-a-time loop on a gymnasium env (the baseline the batch version beats).
-
-    Same rule and conventions as :func:`train_sarsa_lambda`, written for one run with (n_actions, J) arrays.
+    """SARSA(λ) one run at a time on a gymnasium env (the baseline the batch version beats): the same agent,
+    :class:`~rlcourse.input_space.linear.SarsaLambda` with one run, stepped through ``env`` instead of
+    :class:`BatchMountainCar`. Same rule and conventions as :func:`train_sarsa_lambda`.
     """
     features = features or default_features()
-    step = alpha / mean_feature_sum(features)
     rng = np.random.default_rng(seed)
-    n_actions = int(env.action_space.n)
-    w = np.zeros((n_actions, features.n_features))
+    agent = SarsaLambda(1, int(env.action_space.n), features.n_features, alpha / mean_feature_sum(features), gamma,
+                        lam, trace)
     steps = np.zeros(episodes, dtype=int)
     for episode in range(episodes):
-        z = np.zeros_like(w)
         obs, _ = env.reset(seed=seed if episode == 0 else None)
-        phi = features(obs)
-        a = _linear.epsilon_greedy(w @ phi, epsilon, rng)
+        phi = features(obs)[None]
+        action = agent.act(phi, epsilon, rng)
         for t in range(1, max_steps + 1):  # noqa: B007 (t, the episode's length, is read after the loop)
-            obs, r, terminated, truncated, _ = env.step(a)
-            phi_next = features(obs)
-            a_next = _linear.epsilon_greedy(w @ phi_next, epsilon, rng)
-            delta = r + (0.0 if terminated else gamma * w[a_next] @ phi_next) - w[a] @ phi
-            z *= gamma * lam
-            z[a] = z[a] + phi if trace == "accumulating" else np.maximum(z[a], phi)
-            w += step * delta * z
+            obs, reward, terminated, truncated, _ = env.step(int(action[0]))
+            phi_next = features(obs)[None]
+            action_next = agent.act(phi_next, epsilon, rng)
+            agent.update(phi, action, np.array([reward]), phi_next, action_next, np.array([terminated]))
             if terminated or truncated:
                 break
-            phi, a = phi_next, a_next
+            phi, action = phi_next, action_next
+        agent.reset_traces(np.array([True]))
         steps[episode] = t
-    return SarsaRuns(steps[None], w[None], features)
+    return SarsaRuns(steps[None], agent.weights.copy(), features)
 
 
 def train_sarsa_lambda(

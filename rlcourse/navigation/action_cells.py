@@ -17,6 +17,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from rlcourse.policies import epsilon_greedy, softmax_action
+
 N_ACTIONS = 120
 
 
@@ -43,21 +45,6 @@ def ring_update(weights: np.ndarray, activity: np.ndarray, action: int, delta: f
     weights = np.asarray(weights, dtype=float)
     factor = ring_factor(action, weights.shape[0], width)
     return weights + alpha * delta * factor[:, None] * np.asarray(activity, dtype=float)[None, :]
-
-
-def epsilon_greedy(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> int:
-    """A random action with probability ε, else a greedy one (ties broken at random)."""
-    if rng.random() < epsilon:
-        return int(rng.integers(len(q)))
-    best = np.flatnonzero(q == q.max())
-    return int(best[rng.integers(len(best))])
-
-
-def softmax_action(q: np.ndarray, beta: float, rng: np.random.Generator) -> int:
-    """An action drawn with probability ∝ exp(β Q(s, a))."""
-    z = beta * (q - q.max())
-    p = np.exp(z)
-    return int(rng.choice(len(q), p=p / p.sum()))
 
 
 class ActionCells:

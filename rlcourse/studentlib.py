@@ -42,9 +42,6 @@ from rlcourse.grading.wire import WireError, from_plain, to_plain
 PACKAGE = Path(__file__).resolve().parent
 IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints")
 _COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decorators
-# Instructor-only files left out of the student library: the learning check's catalogue of wrong and correct
-# pieces (its variants compute q4's loss; read together, its wrong ones spell the answer out).
-INSTRUCTOR_ONLY = ("dqn/mistakes.py",)
 UNUSED_SECONDS = 24 * 3600  # a student library no grading run asked for in a day is removed
 CHECK_BUDGET = 2**22        # bytes of answers to a check's nested calls (a learning loop's) before they are dropped
 
@@ -59,11 +56,6 @@ class Withheld:
     @property
     def target(self) -> str:
         return f"{self.module}:{self.qualname}"
-
-    @property
-    def instructor_only(self) -> bool:
-        """In a file the student library leaves out altogether (:data:`INSTRUCTOR_ONLY`)."""
-        return "/".join(self.module.split(".")[1:]) + ".py" in INSTRUCTOR_ONLY
 
     @property
     def message(self) -> str:
@@ -173,14 +165,12 @@ def _module_file(item: Withheld) -> Path:
 
 def write_library(dest: Path, items: list[Withheld], answering: bool = False,
                   keep: frozenset[str] = frozenset()) -> Path:
-    """Copy ``rlcourse/`` into ``dest/rlcourse`` (no caches, no :data:`INSTRUCTOR_ONLY` file) with ``items``
+    """Copy ``rlcourse/`` into ``dest/rlcourse`` (no caches) with ``items``
     stubbed, except those whose target is in ``keep`` (an exercise released with its solutions); returns ``dest``."""
     shutil.copytree(PACKAGE, dest / "rlcourse", ignore=IGNORED)
-    for relative in INSTRUCTOR_ONLY:
-        (dest / "rlcourse" / relative).unlink(missing_ok=True)  # already gone from a bundle's library
     by_file: dict[Path, list[Withheld]] = {}
     for item in items:
-        if item.target in keep or item.instructor_only:
+        if item.target in keep:
             continue
         by_file.setdefault(_module_file(item), []).append(item)
     for path, group in by_file.items():

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 
 from matplotlib.figure import Figure  # noqa: E402
 
-from rlcourse.dqn import (  # noqa: E402  # noqa: E402
+from rlcourse.dqn import (  # noqa: E402
     DQNConfig,
     QNetwork,
     ReplayBuffer,
@@ -27,7 +27,6 @@ from rlcourse.dqn import (  # noqa: E402  # noqa: E402
     hard_update,
     linear_epsilon,
     make_networks,
-    mistakes,
     polyak_update,
     torch_q_values,
     train_dqn,
@@ -38,6 +37,33 @@ from rlcourse.grading import wire  # noqa: E402
 from rlcourse.grading.checks import CheckFailed  # noqa: E402
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+
+# Wrong pieces of ex4 that these tests show are caught (the graded catalogue is autograder/ex4/mistakes/).
+class BufferStopsWhenFull(ReplayBuffer):
+    """Wrong: once full it drops new transitions instead of overwriting the oldest."""
+
+    def push(self, obs, action, reward, next_obs, terminated) -> None:
+        if self.size < self.capacity:
+            super().push(obs, action, reward, next_obs, terminated)
+
+
+def loss_full_gradient(q_net, target_net, batch, gamma):
+    """Wrong: bootstraps from the online net WITH gradient (residual / full gradient)."""
+    b = batch_to_torch(batch)
+    q_taken = q_net(b["obs"]).gather(1, b["action"][:, None]).squeeze(1)
+    y = b["reward"] + gamma * (1 - b["terminated"]) * q_net(b["next_obs"]).amax(dim=1)
+    return 0.5 * torch.nn.functional.mse_loss(q_taken, y)
+
+
+def epsilon_never_reaching_end(step, start, end, duration):
+    """Wrong: ε = start + (end − start)·t/(t + duration) only approaches ``end``."""
+    return float(start + (end - start) * step / (step + duration))
+
+
+def epsilon_stuck_at_start(step, start, end, duration):
+    """Wrong: ε never leaves ``start``: a random policy acts."""
+    return float(start)
 
 
 def _push_numbered(buffer, n, start=0):
@@ -81,7 +107,7 @@ def test_buffer_sampling_is_seeded_and_uniform():
 
 
 def test_buffer_that_stops_when_full_is_detectably_wrong():
-    buf = mistakes.BufferStopsWhenFull(3, 2, seed=0)
+    buf = BufferStopsWhenFull(3, 2, seed=0)
     _push_numbered(buf, 5)
     assert set(buf.sample(500)["reward"]) == {0.0, 1.0, 2.0}
 
@@ -158,7 +184,7 @@ def test_dqn_loss_accepts_numpy_batch_and_double():
 def test_full_gradient_mistake_changes_the_gradient():
     q_net, target_net = make_networks(4, 2, DQNConfig(), seed=0)
     batch = _small_batch()
-    mistakes.loss_full_gradient(q_net, q_net, batch, 0.9).backward()
+    loss_full_gradient(q_net, q_net, batch, 0.9).backward()
     g_full = q_net.net[0].weight.grad.clone()
     q_net.zero_grad()
     dqn_loss(q_net, q_net, batch, 0.9).backward()
@@ -172,7 +198,7 @@ def test_linear_epsilon():
     assert linear_epsilon(50, 1.0, 0.05, 100) == pytest.approx(0.525)
     assert linear_epsilon(100, 1.0, 0.05, 100) == pytest.approx(0.05)
     assert linear_epsilon(10_000, 1.0, 0.05, 100) == pytest.approx(0.05)
-    assert mistakes.epsilon_never_reaching_end(10_000, 1.0, 0.05, 100) > 0.05
+    assert epsilon_never_reaching_end(10_000, 1.0, 0.05, 100) > 0.05
 
 
 # ----------------------------------------------------------------------------- networks
@@ -376,10 +402,10 @@ def test_applied_gradient_has_the_given_value_and_gradient():
 
 
 @pytest.mark.parametrize("pieces, message", [
-    (dict(linear_epsilon=mistakes.epsilon_stuck_at_start), "epsilon at step 1 "),
+    (dict(linear_epsilon=epsilon_stuck_at_start), "epsilon at step 1 "),
     (dict(linear_epsilon=lambda *args: 0.0), "epsilon at step 0 "),
     (dict(ReplayBuffer=lambda *args: SimpleNamespace(push=lambda *a: None, sample=lambda n: n)), "sample returned"),
-    (dict(ReplayBuffer=mistakes.BufferStopsWhenFull, dqn_loss=lambda q, t, b, g: q(b["obs"])), "scalar loss"),
+    (dict(ReplayBuffer=BufferStopsWhenFull, dqn_loss=lambda q, t, b, g: q(b["obs"])), "scalar loss"),
 ])
 def test_wrong_pieces_stop_the_loop_with_a_message(pieces, message):
     cfg = SHORT.with_(total_steps=600, learning_starts=300, log_every=300)

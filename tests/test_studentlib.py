@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from rlcourse.studentlib import INSTRUCTOR_ONLY, Withheld, content_hash, strip_source, student_library, withheld
+from rlcourse.studentlib import Withheld, content_hash, strip_source, student_library, withheld
 
 TRIVIAL = 24  # code lines up to this length ("return x", "q = q.copy()") may occur anywhere, and so may
 COERCION = re.compile(r"^(\w+) = np\.(asarray|array|atleast_\dd)\(\1\b")  # "x = np.asarray(x, dtype=float)"
@@ -130,12 +130,8 @@ def _walk(body, prefix=""):
                 yield from _walk(node.body, f"{prefix}{node.name}.")
 
 
-def test_instructor_only_files_are_left_out(library):
-    assert INSTRUCTOR_ONLY and not [f for f in INSTRUCTOR_ONLY if (library / "rlcourse" / f).exists()]
-
-
 def test_every_withheld_object_is_a_stub_that_says_what_it_is(course, library):
-    for item in (i for i in withheld(course) if not i.instructor_only):
+    for item in withheld(course):
         node = _defined(library, item)
         functions = [n for n in node.body if isinstance(n, ast.FunctionDef)] if isinstance(node, ast.ClassDef) \
             else [node]
@@ -147,7 +143,7 @@ def test_every_withheld_object_is_a_stub_that_says_what_it_is(course, library):
 
 
 def test_signatures_are_kept(course, library):
-    for item in (i for i in withheld(course) if not i.instructor_only):
+    for item in withheld(course):
         original = importlib.import_module(item.module)
         for part in item.qualname.split("."):
             original = getattr(original, part)
@@ -256,18 +252,6 @@ TWINS = {
             return int(rng.integers(len(q))) if rng.random() < epsilon else greedy(q, rng)
         got = [eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]
         want = [ref_eps(np.array([1.0, 3.0, 3.0]), 0.2, np.random.default_rng(s)) for s in range(50)]""",
-    "MSE without the ½ (ex4 q4)": """
-        from rlcourse.dqn.mistakes import loss_mse
-        got = 0.5 * float(loss_mse(net, target, batch, 0.9))
-        want = ref_loss""",
-    "Huber variant (ex4 q4, huber option)": """
-        from rlcourse.dqn.mistakes import loss_huber
-        got = float(loss_huber(net, target, batch, 0.9))
-        want = float(__import__("torch").nn.functional.smooth_l1_loss(*taken_and_targets))""",
-    "undetached target (ex4 q4's value)": """
-        from rlcourse.dqn.mistakes import loss_target_not_detached
-        got = float(loss_target_not_detached(net, target, batch, 0.9))
-        want = ref_loss""",
     "the view cells' aligned distances (ex6 q3)": """
         from rlcourse.navigation.view_cells import ViewCells
         rng = np.random.default_rng(0)
@@ -298,10 +282,6 @@ TWINS = {
         got = np.abs(image[rows, cols].reshape(3, -1) @ kernels.reshape(2, -1).T)
         want = [[abs(sum(image[min(max(r + v, 0), 11), (c + u) % 20] * k[v + 1, u + 1]
                          for v in (-1, 0, 1) for u in (-1, 0, 1))) for k in kernels] for r, c in locations]""",
-    "ε without its clip (ex4 q5)": """
-        from rlcourse.dqn.mistakes import epsilon_no_clip
-        got = [epsilon_no_clip(min(t, 100), 1.0, 0.05, 100) for t in (0, 50, 100, 500)]
-        want = [1.0, 0.525, 0.05, 0.05]""",
 }
 
 FIXTURE = """
@@ -316,35 +296,18 @@ def ref_eps(q, eps, rng):  # ex1 q3 as the notebook asks: explore with prob eps,
         return int(rng.integers(len(q)))
     best = np.flatnonzero(q == q.max())
     return int(best[0]) if len(best) == 1 else int(rng.choice(best))
-if {needs_torch}:
-    import torch
-    torch.manual_seed(0)
-    net, target = torch.nn.Linear(4, 2), torch.nn.Linear(4, 2)
-    rng = np.random.default_rng(0)
-    batch = {{"obs": rng.normal(size=(5, 4)).astype(np.float32), "action": np.array([0, 1, 1, 0, 1]),
-             "reward": rng.normal(size=5).astype(np.float32), "next_obs": rng.normal(size=(5, 4)).astype(np.float32),
-             "terminated": np.array([0.0, 0, 1, 0, 0], dtype=np.float32)}}
-    b = {{k: torch.as_tensor(v) for k, v in batch.items()}}
-    taken = net(b["obs"]).gather(1, b["action"][:, None]).squeeze(1)
-    y = (b["reward"] + 0.9 * (1 - b["terminated"]) * target(b["next_obs"]).amax(1)).detach()
-    taken_and_targets = (taken, y)
-    ref_loss = float(0.5 * ((taken - y) ** 2).mean())
 """
 
 
 @pytest.mark.parametrize("name", list(TWINS))
 def test_a_twin_computes_the_answer_in_the_full_library_and_raises_in_the_student_library(library, name):
-    code = FIXTURE.format(needs_torch="ex4" in name) + textwrap.dedent(TWINS[name]) + \
+    code = FIXTURE + textwrap.dedent(TWINS[name]) + \
         "\nassert np.allclose(np.asarray(got, float), np.asarray(want, float)), (got, want)\nprint('answered')\n"
     full = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert full.returncode == 0 and "answered" in full.stdout, f"not a twin in the full library: {full.stderr}"
     stripped = run_in(library, code)
     assert stripped.returncode != 0, stripped.stdout
-    if "mistakes" in TWINS[name]:  # the whole catalogue is instructor-only
-        assert "No module named 'rlcourse.dqn.mistakes'" in stripped.stderr, stripped.stderr
-    else:
-        assert "NotImplementedError" in stripped.stderr and "is an exercise answer (ex" in stripped.stderr, \
-            stripped.stderr
+    assert "NotImplementedError" in stripped.stderr and "is an exercise answer (ex" in stripped.stderr, stripped.stderr
 
 
 def test_a_withheld_method_leaves_the_rest_of_its_class():

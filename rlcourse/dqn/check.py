@@ -215,15 +215,3 @@ def student_pieces(student, config: DQNConfig = LEARNING_CONFIG) -> dict:
 
     return {"ReplayBuffer": partial(WireBuffer, student, config.gradient_steps), "dqn_loss": loss_fn,
             "linear_epsilon": epsilon_fn}
-
-
-def measure_wrong_pieces(seeds=LEARNING_SEEDS, names=None, progress: bool = False) -> dict[str, dict]:
-    """Run :func:`learning_check` with each catalogued wrong piece (and the correct variants).
-
-    Returns name → the check's dict; ``"reference"`` is the library's own pieces.
-    """
-    from rlcourse.dqn.mistakes import CORRECT_VARIANTS, WRONG_PIECES
-
-    cases = {"reference": {}, **CORRECT_VARIANTS, **WRONG_PIECES}
-    return {name: learning_check(seeds=seeds, progress=progress, **kwargs)
-            for name, kwargs in cases.items() if names is None or name in names}

@@ -1,9 +1,12 @@
 """Mountain Car: batch dynamics = gymnasium's, the pluggable SARSA loop, the learning check, SARSA(λ) curves."""
 from __future__ import annotations
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import ROOT
 from gymnasium.envs.classic_control.mountain_car import MountainCarEnv
 
 import rlcourse  # noqa: F401  (registers the course envs)
@@ -230,17 +233,19 @@ def test_a_value_of_the_wrong_kind_says_which_function_returned_it(wrong, messag
 def test_learning_check_passes_with_references_and_fails_with_one_width_for_both_dimensions():
     cfg = mc.LEARNING_CHECK
     steps = mc.learning_check(F.rbf_features, L.q_values, epsilon_greedy, L.sarsa_update)
-    assert steps.shape == (len(cfg["seeds"]), cfg["episodes"])
-    assert mc.learning_statistic(steps) == pytest.approx(139.7, abs=0.05)  # the value recorded in LEARNING_CHECK
-    assert np.all(steps[:, -cfg["last"]:].mean(axis=1) < 0.8 * cfg["threshold"])  # every seed, with margin
-    assert steps.sum(axis=1).max() < 0.6 * cfg["max_total_steps"]
+    assert steps.shape == (len(cfg.seeds), cfg.episodes)
+    committed = json.loads((ROOT / "data" / "bench" / "input_space.json").read_text())["figures"]
+    recorded = next(f["value"] for f in committed if f["name"].startswith("ex1 q5 learning check, references: mean"))
+    assert mc.learning_statistic(steps) == pytest.approx(recorded, abs=0.05)  # `rlcourse bench input_space`'s figure
+    assert np.all(steps[:, -cfg.last:].mean(axis=1) < 0.8 * cfg.threshold)  # every seed, with margin
+    assert steps.sum(axis=1).max() < 0.6 * cfg.max_total_steps
 
     def one_width(states, centers, widths):  # a catalogued mistake: σ of the position for both dimensions
         d = np.asarray(states)[..., None, :] - centers
         return np.exp(-0.5 * np.sum(d ** 2, axis=-1) / widths[0] ** 2)
 
     wrong = mc.learning_check(one_width, L.q_values, epsilon_greedy, L.sarsa_update, seeds=(0,), episodes=10)
-    assert mc.learning_statistic(wrong) > cfg["threshold"]
+    assert mc.learning_statistic(wrong) > cfg.threshold
 
 
 def test_batch_training_learns_and_is_reproducible():

@@ -149,11 +149,11 @@ def learns(student):
     cfg = LEARNING_CHECK
     steps = learning_steps(student)  # the loop, gymnasium and the statistic run here; the four functions there
     stat = learning_statistic(steps)
-    episodes = f"{cfg['episodes'] - cfg['last'] + 1}-{cfg['episodes']}"
-    expect(stat <= cfg["threshold"],
+    episodes = f"{cfg.episodes - cfg.last + 1}-{cfg.episodes}"
+    expect(stat <= cfg.threshold,
            f"mean steps per episode over episodes {episodes} was {stat:.0f}; it must be at most "
-           f"{cfg['threshold']:.0f} (first episodes: {np.asarray(steps)[:, :3].tolist()}; an episode counts "
-           f"{cfg['max_steps']} when it is longer, or unfinished after a run's {cfg['max_total_steps']} steps, or "
+           f"{cfg.threshold:.0f} (first episodes: {np.asarray(steps)[:, :3].tolist()}; an episode counts "
+           f"{cfg.max_steps} when it is longer, or unfinished after a run's {cfg.max_total_steps} steps, or "
            "after the Q-values or weights stop being finite, or after an episode that left the weights unchanged)",
-           call=f"seeds {list(cfg['seeds'])}, {cfg['episodes']} episodes each",
+           call=f"seeds {list(cfg.seeds)}, {cfg.episodes} episodes each",
            hint="if q1-q4 pass, look at the sign of the update and at which rows of the weights change")

@@ -37,8 +37,8 @@ def references_answer() -> bool:
         return False
 
 
-def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK["seeds"],
-                   episodes: int = mc.LEARNING_CHECK["episodes"]) -> np.ndarray:
+def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK.seeds,
+                   episodes: int = mc.LEARNING_CHECK.episodes) -> np.ndarray:
     """Steps per episode (len(seeds), episodes) of ex1 q5's training runs with the student's four functions.
 
     A value the loop cannot use (wrong shape, not an action) fails the check with what came back."""

@@ -88,9 +88,9 @@ def _learning_check(seeds: tuple[int, ...], episodes: int) -> list[Figure]:
                                 seeds=seeds, episodes=episodes)
     stat = mc.learning_statistic(steps)
     return [
-        Figure(f"ex1 q5 learning check, references: mean steps, last {cfg['last']} of {episodes} episodes, "
-               f"seeds {list(seeds)}", stat, "steps", f"<= {cfg['threshold']:g}", "wrong updates: 700-1000",
-               stat <= cfg["threshold"]),
+        Figure(f"ex1 q5 learning check, references: mean steps, last {cfg.last} of {episodes} episodes, "
+               f"seeds {list(seeds)}", stat, "steps", f"<= {cfg.threshold:g}", "wrong updates: 700-1000",
+               stat <= cfg.threshold),
         Figure("ex1 q5 learning check, references: time", seconds, "s", "<= 8", "one core", seconds <= 8),
     ]
 
@@ -102,4 +102,4 @@ def run(quick: bool = False) -> list[Figure]:
             f.name, f.ok = f"[quick] {f.name}", None
         return figures
     return (_learning(20, 100) + _greedy(5, 300, 100) + _speed(100, 500, 2, 2, 500)
-            + _learning_check(mc.LEARNING_CHECK["seeds"], mc.LEARNING_CHECK["episodes"]))
+            + _learning_check(mc.LEARNING_CHECK.seeds, mc.LEARNING_CHECK.episodes))

@@ -230,7 +230,7 @@ def run_sarsa(
 
 def _keep_pace(seconds: float, done: int, budget: float | None) -> None:
     """Raise once ``done`` steps in ``seconds`` (5 s at least) project past twice ``budget`` for a passing run."""
-    needed = LEARNING_CHECK["reference_steps"]
+    needed = LEARNING_CHECK.reference_steps
     if budget is not None and seconds > 5 and seconds / done * needed > 2 * budget:
         raise LearningCheckError(
             f"far too slow to learn in time: {done} steps of the runs took {seconds:.0f} s; at this pace the "
@@ -421,61 +421,54 @@ def _settle(run: _Run, i: int, plan: list[_Planned], steps: np.ndarray, problem:
     return live
 
 
-#: The learning question's fixed configuration and threshold (ex1 q5).
-#:
-#: Plain SARSA(0) (no traces) through :func:`run_sarsa` on ``MountainCar-v0`` without its 200-step cap,
-#: Gaussian RBF on an 8 × 8 grid of cell centres over the observation box, σ = 0.6 cell per dimension,
-#: α = 0.5, γ = 1, ε = 0 (greedy; Q = 0 is optimistic for reward −1), at most 1000 steps per episode and
-#: 15 000 per run (a budget: unfinished episodes count 1000; so do those after an episode that left the
-#: weights unchanged, or once the Q-values or weights stop being finite). Each epsilon_greedy call gets a fresh
-#: Generator seeded from the run's stream (the check builds it in the student's process; ties are broken
-#: with it). Statistic: mean steps per episode over the last 10 of 40 episodes, averaged over seeds 0, 1, 2;
-#: pass when ≤ 200.
-#:
-#: Measured with the references (the same numbers in the grader, which runs this loop in its own process and
-#: calls the student's functions over the wire, :func:`_verified_runs`):
-#:   139.7 (seeds 0/1/2: 133.9, 139.4, 145.8); over seeds 0–29 the per-seed value ranges 118–150 (mean 135;
-#:   the worst of ten triples of seeds 144), so 200 leaves ≥ 33 % margin; the steps a run takes in all are
-#:   7224–7613 over seeds 0–29, half the budget. Other correct ε-greedy draws (ties by rng.integers, or
-#:   np.isclose): 139.2, 136.1.
-#:   Caught (fail): wrong sign of the update 1000; updating every action's row 1000; one width for both
-#:   dimensions (σ = widths[0]) 1000 (Q diverges within the first episode); exp(−Σ z²) without the ½ 1000
-#:   (out of budget); ε-greedy with ε and 1 − ε swapped 1000; constant actions 1000 (out of budget); an
-#:   update returning zeros or its weights 1000 after the first episode (unchanged weights); zero, constant or
-#:   echoed features, Q-values or actions: a failed check (a value of the wrong shape or kind) or an error.
-#:   The grader's run also compares every value with the reference on the same inputs (``verify``): a wrong
-#:   function stops the loop at its first differing value (bootstrapping through the terminal step, at the
-#:   first goal), and so does a hand-coded controller behind values of the right shapes (it drove the car:
-#:   2/2 before). Still passing, as they give the reference's values here (q2–q4's unit checks catch them):
-#:   Q-learning's max_a Q(s', a) instead of Q(s', a') (identical with ε = 0), argmax without random
-#:   tie-breaking, np.random instead of rng, a random action that excludes the greedy one (ε = 0).
-#:   Cost: the references' 7363 steps of the three runs travel in about 35 batches in the grader; in the
-#:   unverified preview, one batch per step; a learner that never reaches the goal stops at the budget, 15 000.
-LEARNING_CHECK: dict = dict(
-    seeds=(0, 1, 2),
-    episodes=40,
-    last=10,
-    threshold=200.0,
-    n_per_dim=8,
-    width_scale=0.6,
-    alpha=0.5,
-    gamma=1.0,
-    epsilon=0.0,
-    max_steps=1_000,
-    max_total_steps=15_000,
-    reference_steps=7_000,   # lockstep steps of a passing run, at least (the reference: 7 224-7 613, seeds 0-29)
-)
+@dataclass(frozen=True)
+class LearningCheckConfig:
+    """The learning question's fixed configuration and threshold (ex1 q5).
+
+    Plain SARSA(0) (no traces) through :func:`run_sarsa` on ``MountainCar-v0`` without its 200-step cap,
+    Gaussian RBF on an ``n_per_dim`` × ``n_per_dim`` grid of cell centres over the observation box, σ =
+    ``width_scale`` cell per dimension, ε = 0 (greedy; Q = 0 is optimistic for reward −1), at most ``max_steps``
+    steps per episode and ``max_total_steps`` per run (a budget: unfinished episodes count ``max_steps``; so do
+    those after an episode that left the weights unchanged, or once the Q-values or weights stop being finite).
+    Each epsilon_greedy call gets a fresh Generator seeded from the run's stream (the check builds it in the
+    student's process; ties are broken with it). Statistic: mean steps per episode over the ``last`` of
+    ``episodes`` episodes, averaged over ``seeds``; pass when ≤ ``threshold``.
+
+    The references' statistic, its spread over seeds and the time it takes are benchmark figures
+    (``rlcourse bench input_space``, data/bench/input_space.json); what the check catches is the ex1 mistake
+    catalogue's (``rlcourse validate ex1``). The grader's run compares every value with the reference on the same
+    inputs (``verify``), so a wrong function or a hand-coded controller behind values of the right shapes stops at
+    its first differing value. Mistakes that give the reference's values here pass this question and are caught by
+    q2–q4's unit checks: Q-learning's max_a Q(s', a) instead of Q(s', a') (identical with ε = 0), argmax without
+    random tie-breaking, np.random instead of rng, a random action that excludes the greedy one.
+    """
+
+    seeds: tuple[int, ...] = (0, 1, 2)
+    episodes: int = 40
+    last: int = 10
+    threshold: float = 200.0
+    n_per_dim: int = 8
+    width_scale: float = 0.6
+    alpha: float = 0.5
+    gamma: float = 1.0
+    epsilon: float = 0.0
+    max_steps: int = 1_000
+    max_total_steps: int = 15_000
+    reference_steps: int = 7_000   # steps a passing run takes at least (the verified run's batch plan is sized by it)
+
+
+LEARNING_CHECK = LearningCheckConfig()
 
 
 def learning_check_features() -> tuple[np.ndarray, np.ndarray]:
     """Centres (64, 2) and widths (2,) of :data:`LEARNING_CHECK`'s RBF grid."""
-    return _features.rbf_grid(LOW, HIGH, LEARNING_CHECK["n_per_dim"], LEARNING_CHECK["width_scale"])
+    return _features.rbf_grid(LOW, HIGH, LEARNING_CHECK.n_per_dim, LEARNING_CHECK.width_scale)
 
 
 def learning_check_run(
     steps_fn: Steps,
-    seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
-    episodes: int = LEARNING_CHECK["episodes"],
+    seeds: tuple[int, ...] = LEARNING_CHECK.seeds,
+    episodes: int = LEARNING_CHECK.episodes,
     verify: bool = False,
     time_budget: float | None = None,
 ) -> np.ndarray:
@@ -483,12 +476,13 @@ def learning_check_run(
     :data:`LEARNING_CHECK`, the four functions reached through ``steps_fn`` (``verify``, ``time_budget``: see
     :func:`run_sarsa`).
 
-    Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK["threshold"]``.
+    Pass/fail: ``learning_statistic(steps) <= LEARNING_CHECK.threshold``.
     """
     centers, widths = learning_check_features()
-    cfg = {k: LEARNING_CHECK[k] for k in ("alpha", "gamma", "epsilon", "max_steps", "max_total_steps")}
+    cfg = LEARNING_CHECK
     return run_sarsa(steps_fn, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
-                     verify=verify, time_budget=time_budget, **cfg)
+                     alpha=cfg.alpha, gamma=cfg.gamma, epsilon=cfg.epsilon, max_steps=cfg.max_steps,
+                     max_total_steps=cfg.max_total_steps, verify=verify, time_budget=time_budget)
 
 
 def learning_check(
@@ -496,8 +490,8 @@ def learning_check(
     q_values: Callable,
     epsilon_greedy: Callable,
     sarsa_update: Callable,
-    seeds: tuple[int, ...] = LEARNING_CHECK["seeds"],
-    episodes: int = LEARNING_CHECK["episodes"],
+    seeds: tuple[int, ...] = LEARNING_CHECK.seeds,
+    episodes: int = LEARNING_CHECK.episodes,
 ) -> np.ndarray:
     """:func:`learning_check_run` with the four functions called here: the same numbers as ex1 q5's check,
     which runs this loop in the grader and calls the student's functions in their process."""
@@ -505,7 +499,7 @@ def learning_check(
                               seeds=seeds, episodes=episodes)
 
 
-def learning_statistic(steps: np.ndarray, last: int = LEARNING_CHECK["last"]) -> float:
+def learning_statistic(steps: np.ndarray, last: int = LEARNING_CHECK.last) -> float:
     """Mean steps per episode over the last ``last`` episodes, averaged over seeds (rows of ``steps``)."""
     return float(np.mean(np.asarray(steps)[:, -last:]))
 

@@ -15,7 +15,8 @@ Learning (full run only), with and without the ring:
 * both again on 20 seeds that were not used to choose the defaults (seeds 20–39);
 * on seeds 0–9, both for the lecture's other ablations too (no alignment, few filters): lecture 06 plots these
   runs, shipped in ``data/navigation/seed_runs.json`` (``rlcourse.navigation.seed_runs``);
-* the same latency ratio in the obstacle and office layouts (5 seeds each).
+* the same latency ratio in the obstacle and office layouts (5 seeds each);
+* ex6 q6's learning check with the reference pieces: the figures its thresholds stand on (the exercise quotes them).
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ import numpy as np
 
 from rlcourse.bench import Figure
 from rlcourse.navigation import action_cells, gabor, seed_runs, view_cells
+from rlcourse.navigation import check as nc
 from rlcourse.navigation import experiment as ne
 from rlcourse.navigation.env import PlaceCellArenaEnv
 
@@ -56,6 +58,24 @@ def _seconds(config: ne.NavigationConfig, functions=None) -> float:
     start = time.perf_counter()
     ne.run_experiment(config, seed=0, functions=functions)
     return time.perf_counter() - start
+
+
+def _learning_check() -> list[Figure]:
+    reference = nc.measure_reference()
+    ratios = nc.fall_ratios(reference["latencies"]["ring"])
+    ring, none = (np.sum(reference["latencies"][c], axis=1) for c in ("ring", "no_ring"))
+    where = f"seeds {', '.join(map(str, reference['seeds']))}"
+    return [
+        Figure(f"ex6 q6 learning check, reference pieces: first {nc.EARLY} / last {nc.LATE} trials' latency, median "
+               f"over {where}, with the ring", float(np.median(ratios)), "x", f">= {nc.FACTOR:g}",
+               f"per seed {', '.join(f'{r:.1f}' for r in ratios)}", bool(np.median(ratios) >= nc.FACTOR)),
+        Figure(f"ex6 q6 learning check, reference pieces: total latency with the ring ({where})", float(ring.sum()),
+               "steps", "< without the ring", f"per seed {', '.join(map(str, ring))}", bool(ring.sum() < none.sum())),
+        Figure(f"ex6 q6 learning check, reference pieces: total latency without the ring ({where})", float(none.sum()),
+               "steps", "", f"per seed {', '.join(map(str, none))}"),
+        Figure("ex6 q6 learning check, reference pieces, in one process: time", reference["seconds"], "s", "",
+               "the limit is course.toml's; `rlcourse bench grading` times the jailed check"),
+    ]
 
 
 def run(quick: bool = False) -> list[Figure]:
@@ -98,4 +118,4 @@ def run(quick: bool = False) -> list[Figure]:
         figures.append(Figure(f"escape latency after 20 trials / shortest path, {layout} layout (median of 5 seeds)",
                               seed_runs.median(results, "policy_ratio"), "x", "",
                               "lecture: office environment (Sheynikhovich et al. 2009)"))
-    return figures
+    return figures + _learning_check()

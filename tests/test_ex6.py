@@ -111,11 +111,12 @@ def test_ring_hint_names_the_missing_wraparound():
     assert "neighbours" in public._ring_hint(no_wrap, w, phi, 1, 1.0, 0.5, 3.0)
 
 
-def test_notebook_states_the_checks_numbers():
-    """The q6 text quotes the check's seeds, factor, reference figures and time (re-measured together)."""
+def test_notebook_states_the_checks_rules():
+    """The q6 text states the check's seeds, factor and ring rule (its reference figures are quotes of the navigation
+    benchmark, tested with the other quotes)."""
     import json
     cells = json.loads((ROOT / "solutions/ex6/ex6.ipynb").read_text())["cells"]
     text = next("".join(c["source"]) for c in cells if "".join(c["source"]).startswith("## q6")).replace("\n", " ")
     assert f"seeds {', '.join(map(str, nc.LEARNING_SEEDS))} " in text
-    assert f"is at least {nc.FACTOR:g}," in text and nc.LEARNING_REFERENCE in text
-    assert nc.RING_RULE.removeprefix("the ").rstrip(".") in text and nc.CHECK_TIME in text
+    assert f"is at least {nc.FACTOR:g}," in text
+    assert nc.RING_RULE.removeprefix("the ").rstrip(".") in text

@@ -46,18 +46,11 @@ LEARNING_SEEDS = (0, 1, 3)   # seeds 0-3 without seed 2, the slowest (41 % of th
 MAX_TRIAL_STEPS = LEARNING_CONFIG.max_trial_steps
 EARLY = 5            # the first trials ...
 LATE = 5             # ... against the last ones
-FACTOR = 5.0         # the reference: 21.3, 27.1, 8.5 on seeds 0, 1, 3 (median 21.3); ≥ 5 in every set of 4 of seeds 0-19
+FACTOR = 5.0         # the reference passes it in every set of 4 of seeds 0-19
 RING_RULE = "the total latency of the 20 trials over all seeds is smaller with the ring than without it."
-# Measured with the reference pieces, and again with a conjugate kernel, a ring_update built with np.outer and
-# exp(-(d/width)²/2), and a per-location loop for the amplitudes: the same latencies (responses are stored as float32).
-LEARNING_REFERENCE = ("first-5 / last-5 ratios 21.3, 27.1, 8.5 (median 21.3) with the ring; total latencies "
-                      "1387, 1385, 587 steps (3359 in all) with the ring against 1342, 2218, 1158 (4718 in all) "
-                      "without it")
-# The pieces are called over the wire: measured with the jailed engine (rlcourse check ex6).
-CHECK_TIME = ("about 50 seconds with the reference pieces on a quiet machine (load 1); with four seeds it took 2 "
-              "minutes (6.5 at load 8), and about 4 minutes with a Python loop over the locations in gabor_amplitudes "
-              "(one product with all kernels per location; load 2-6); a loop over locations and kernels is too slow; "
-              "the limit is 20 minutes")
+# The reference's figures under these rules are `rlcourse bench navigation`'s (data/bench/navigation.json); a conjugate
+# kernel, a ring_update built with np.outer and a per-location loop for the amplitudes give the same latencies (the
+# environment stores the responses as float32).
 
 
 # ---------------------------------------------------------------- the student's process: probes that only relay

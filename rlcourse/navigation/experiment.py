@@ -41,27 +41,25 @@ class NavigationConfig:
     n_wavelengths: int = 10
     n_orientations: int = 20
     # view cells
-    sigma: float = 0.15         # sharp enough that far cells are silent (σ = 0.3: cos(φ̂ here, φ̂ 20 cm away) = 0.91)
+    sigma: float = 0.15         # sharp enough that far cells are silent
     threshold: float = 0.2
     min_active: int = 10
     align: bool = True
     recruit_in_trials: bool = False  # the lecture recruits while exploring
     # action cells
-    width: float = 3.0          # ring generalisation, in actions (0: none — the ablation); 6 and 10 measured worse
+    width: float = 3.0          # ring generalisation, in actions (0: none — the ablation)
     alpha: float = 0.5          # on φ/‖φ‖
     gamma: float = 0.9
     lam: float = 0.9
-    # SARSA(λ) with softmax exploration whose β grows 10 → 100 over the trials: over 40 seeds, latency ratio 1.46 and
-    # ring 11.5 vs no ring 15 trials to criterion (Watkins' Q(λ) with ε = 0.1: 1.49, but ring 11 vs 11; Q(λ) with
-    # this softmax: 1.55–1.78). Measured on seeds 0–19: a constant β = 20 leaves 2.0 × (its own policy); β 10 → 200
-    # and 20 → 100 lose the ring's advantage on one of the two sets; α = 0.3 and γ = 0.95 were worse.
+    # SARSA(λ) with softmax exploration whose β grows 10 → 100 over the trials (how it was chosen: data/navigation/
+    # TUNING.md; what it reaches: `rlcourse bench navigation`)
     method: str = "sarsa"
     policy: str = "softmax"
     epsilon: float = 0.1
     epsilon_final: float | None = None   # ε decays geometrically to this over the trials (None: constant)
     width_final: float | None = None     # the ring width shrinks geometrically to this (None: constant)
     neighbours: float = 1.0     # κ: the ring neighbours learn at κ·G of the winner's rate (the winner at 1)
-    trace: str = "replacing"    # e ← max(γλ e, G φ) (accumulating piles up along a straight run: unstable, ring worse)
+    trace: str = "replacing"    # e ← max(γλ e, G φ) (accumulating piles up along a straight run)
     beta: float = 10.0                   # softmax inverse temperature, on Q of φ/‖φ‖
     beta_final: float | None = 100.0     # β grows geometrically to this over the trials (None: constant)
     step_reward: float = -0.02  # every step that does not reach the goal (goal: +1); < 0 drives exploration

@@ -22,3 +22,4 @@ def register_envs() -> None:
     _register("rlcourse/Backgammon-v0", "rlcourse.backgammon.env:BackgammonEnv")  # kwarg opponent=agent (default random)
     # kwargs layout=, observation="gabor"/"image", fov_deg=
     _register("rlcourse/PlaceCellArena-v0", "rlcourse.navigation.env:PlaceCellArenaEnv", max_episode_steps=1000)
+    _register("rlcourse/TerrainGrid-v0", "rlcourse.apprenticeship.terrain:TerrainGridEnv")  # kwargs size=, seed=

@@ -9,7 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.apprenticeship import irl, tabular, terrain
+from rlcourse.apprenticeship import irl, maxent, tabular, terrain
 
 
 def _expert(size: int, gamma: float = 0.99, n_demos: int = 20, horizon: int = 400, seed: int = 0):
@@ -205,3 +205,56 @@ def test_apprenticeship_matches_the_expert(method):
     assert result.mixture @ values >= 0.99 * (mu_expert @ irl.EXPERT_WEIGHTS)
     again = irl.apprenticeship_learning(next_state, phi, demos, 0.99, method=method, epsilon=1e-3, seed=0)
     assert np.array_equal(again.mus, result.mus) and again.margins == result.margins
+
+
+# --- MaxEnt IRL ---------------------------------------------------------------------------------------------------
+
+
+def test_soft_value_iteration_and_visitation_are_distributions():
+    next_state = terrain.grid_transitions(3)
+    policies = maxent.soft_value_iteration(next_state, np.arange(9.0), horizon=5)
+    assert policies.shape == (4, 9, 4) and np.allclose(policies.sum(axis=2), 1.0)
+    visits = maxent.state_visitation(next_state, policies, np.full(9, 1 / 9))
+    assert visits.shape == (5, 9) and np.allclose(visits.sum(axis=1), 1.0)
+    # one step from the top-left corner with a zero reward: up and left bump (stay), right and down move
+    flat = maxent.soft_value_iteration(next_state, np.zeros(9), horizon=2)
+    d = maxent.state_visitation(next_state, flat, np.eye(9)[0])
+    assert np.allclose(d[1, [0, 1, 3]], [0.5, 0.25, 0.25])
+
+
+def test_maxent_gradient_is_the_log_likelihood_gradient():
+    size = 3
+    next_state, phi = terrain.grid_transitions(size), terrain.terrain_features(terrain.random_terrain(size, 1))
+    demos = np.array([[0, 1, 4, 5, 8], [3, 4, 7, 8, 8], [0, 0, 3, 6, 7]])
+    for seed in range(3):
+        theta = np.random.default_rng(seed).normal(size=phi.shape[1])
+        h = 1e-6
+        finite = [
+            (
+                maxent.log_likelihood(theta + e, next_state, phi, demos)
+                - maxent.log_likelihood(theta - e, next_state, phi, demos)
+            )
+            / (2 * h)
+            for e in h * np.eye(len(theta))
+        ]
+        assert np.allclose(maxent.maxent_gradient(theta, next_state, phi, demos), finite, atol=1e-7)
+
+
+def test_maxent_recovers_the_experts_behaviour():
+    next_state, phi, q, demos = _expert(8, n_demos=30, horizon=30)
+    result = maxent.maxent_irl(next_state, phi, demos, learning_rate=5.0, n_iter=150)
+    visited = np.setdiff1d(np.unique(demos), [63])
+    assert irl.policy_agreement(result.policy, q, visited) >= 0.95
+    assert result.gradient_norms[-1] < 0.2 * result.gradient_norms[0]
+    # pavement is recovered as better than debris, the goal as better than the average cell
+    assert result.theta[0] > result.theta[4] and result.theta[5] > 0
+
+
+def test_maxent_bad_input_says_what():
+    next_state, phi = terrain.grid_transitions(2), np.eye(4)
+    with pytest.raises(ValueError, match="theta must have shape"):
+        maxent.maxent_gradient(np.zeros(3), next_state, phi, np.array([[0, 1]]))
+    with pytest.raises(ValueError, match="at least 2 states"):
+        maxent.maxent_gradient(np.zeros(4), next_state, phi, np.array([[0]]))
+    with pytest.raises(ValueError, match="does not allow"):
+        maxent.log_likelihood(np.zeros(4), next_state, phi, np.array([[0, 3]]))  # a diagonal jump

@@ -109,6 +109,17 @@ def _loss_value(loss) -> float:
     return float(loss.detach().reshape(()))
 
 
+def _value_and_autograd(loss, w) -> tuple[float, np.ndarray]:
+    """The loss's value and ∂loss/∂w by autograd (zeros when the loss does not depend on w at all); a graph cannot
+    cross the wire, so backward() runs here."""
+    value = _loss_value(loss)
+    if loss.requires_grad:
+        loss.reshape(()).backward()
+        if w.grad is not None:
+            return value, w.grad.numpy().copy()
+    return value, np.zeros(w.shape)
+
+
 def loss_gradients(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, action: int, reward: float,
                    phi_next: np.ndarray, action_next: int, terminated: bool, gamma: float,
                    points: list = ()) -> dict:
@@ -123,17 +134,11 @@ def loss_gradients(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, acti
     """
     import torch
 
+    from rlcourse.semi_gradient.gradients import linear_q_pair
+
     w = torch.tensor(np.asarray(weights, dtype=np.float64), requires_grad=True)
-    x = torch.as_tensor(np.asarray(phi, dtype=np.float64))
-    x_next = torch.as_tensor(np.asarray(phi_next, dtype=np.float64))
-    q_sa, q_next = w[action] @ x, w[action_next] @ x_next
-    loss = loss_fn(q_sa, q_next, reward, gamma, terminated)
-    value = _loss_value(loss)
-    autograd = np.zeros(w.shape)
-    if loss.requires_grad:
-        loss.reshape(()).backward()
-        if w.grad is not None:
-            autograd = w.grad.numpy().copy()
+    value, autograd = _value_and_autograd(loss_fn(*linear_q_pair(w, phi, action, phi_next, action_next), reward,
+                                                  gamma, terminated), w)
     at = []
     with torch.no_grad():
         for a, b in points:
@@ -149,19 +154,13 @@ def batch_loss_gradient(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray,
     (N,) float64 tensors, terminated a (N,) bool tensor. Returns the loss ``value`` and ``autograd`` ∂loss/∂w."""
     import torch
 
+    from rlcourse.semi_gradient.gradients import linear_q_pair
+
     w = torch.tensor(np.asarray(weights, dtype=np.float64), requires_grad=True)
-    x = torch.as_tensor(np.asarray(phi, dtype=np.float64))
-    x_next = torch.as_tensor(np.asarray(phi_next, dtype=np.float64))
-    a, a_next = torch.as_tensor(np.asarray(action)), torch.as_tensor(np.asarray(action_next))
-    q_sa, q_next = (w[a] * x).sum(dim=1), (w[a_next] * x_next).sum(dim=1)
-    loss = loss_fn(q_sa, q_next, torch.as_tensor(np.asarray(reward, dtype=np.float64)), gamma,
+    loss = loss_fn(*linear_q_pair(w, phi, action, phi_next, action_next),
+                   torch.as_tensor(np.asarray(reward, dtype=np.float64)), gamma,
                    torch.as_tensor(np.asarray(terminated, dtype=bool)))
-    value = _loss_value(loss)
-    autograd = np.zeros(w.shape)
-    if loss.requires_grad:
-        loss.reshape(()).backward()
-        if w.grad is not None:
-            autograd = w.grad.numpy().copy()
+    value, autograd = _value_and_autograd(loss, w)
     return {"value": value, "autograd": autograd}
 
 

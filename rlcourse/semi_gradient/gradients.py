@@ -151,11 +151,21 @@ def autograd_gradient(
     import torch
 
     w = torch.tensor(np.asarray(weights, dtype=np.float64), requires_grad=True)
-    x = torch.as_tensor(np.asarray(phi, dtype=np.float64))
-    x_next = torch.as_tensor(np.asarray(phi_next, dtype=np.float64))
-    loss = loss_fn(w[action] @ x, w[action_next] @ x_next, reward, gamma, terminated)
+    loss = loss_fn(*linear_q_pair(w, phi, action, phi_next, action_next), reward, gamma, terminated)
     loss.backward()
     return w.grad.numpy().copy()
+
+
+def linear_q_pair(w: torch.Tensor, phi: np.ndarray, action, phi_next: np.ndarray,
+                  action_next) -> tuple[torch.Tensor, torch.Tensor]:
+    """Q(s, a | w) = w_a · φ(s) and Q(s', a' | w) = w_a' · φ(s') as float64 tensors in the graph of ``w``:
+    for one transition (``action`` an int, φ of shape (J,)) or a batch (actions (N,), φ (N, J))."""
+    import torch
+
+    x = torch.as_tensor(np.asarray(phi, dtype=np.float64))
+    x_next = torch.as_tensor(np.asarray(phi_next, dtype=np.float64))
+    a, a_next = torch.as_tensor(np.asarray(action)), torch.as_tensor(np.asarray(action_next))
+    return (w[a] * x).sum(dim=-1), (w[a_next] * x_next).sum(dim=-1)
 
 
 # --------------------------------------------------------------------------------------------------

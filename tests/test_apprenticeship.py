@@ -12,12 +12,9 @@ import rlcourse  # noqa: F401  (registers the environments)
 from rlcourse.apprenticeship import irl, maxent, tabular, terrain
 
 
-def _expert(size: int, gamma: float = 0.99, n_demos: int = 20, horizon: int = 400, seed: int = 0):
-    terr = terrain.random_terrain(size, seed)
-    next_state, phi = terrain.grid_transitions(size), terrain.terrain_features(terr)
-    _, q = irl.value_iteration(next_state, phi @ irl.EXPERT_WEIGHTS, gamma)
-    starts = np.random.default_rng(seed).integers(size * size, size=n_demos)
-    return next_state, phi, q, irl.demonstrations(next_state, np.argmax(q, axis=1), starts, horizon)
+def _expert(size: int, n_demos: int, horizon: int):
+    problem = irl.terrain_expert(size, 0.99, n_demos, horizon, seed=0)
+    return problem.next_state, problem.features, problem.q_expert, problem.demos
 
 
 # --- the terrain grid -------------------------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from rlcourse.apprenticeship.terrain import PUNISHMENT
+from rlcourse.apprenticeship.terrain import PUNISHMENT, grid_transitions, random_terrain, terrain_features
 
 # w* on (pavement, sand, forest, water, debris, goal): the thesis's punishments, a goal worth 10, ||w*||₂ = 1
 EXPERT_WEIGHTS = np.append(-PUNISHMENT, 10.0) / np.linalg.norm(np.append(-PUNISHMENT, 10.0))
@@ -266,3 +266,24 @@ def policy_agreement(policy: np.ndarray, q_expert: np.ndarray, states: np.ndarra
     best = q_expert[states].max(axis=1)
     tol = rtol * max(1.0, float(np.max(np.abs(q_expert))))
     return float(np.mean(q_expert[states, np.asarray(policy)[states]] >= best - tol))
+
+
+@dataclass
+class ExpertProblem:
+    terrain: np.ndarray  # (N, N) terrain indices
+    next_state: np.ndarray  # (S, 4)
+    features: np.ndarray  # φ, (S, 6)
+    q_expert: np.ndarray  # the expert's optimal Q for w* = EXPERT_WEIGHTS, (S, 4)
+    demos: np.ndarray  # its demonstrations, (m, T) states
+
+
+def terrain_expert(
+    size: int, gamma: float = 0.99, n_demos: int = 50, horizon: int = 1000, seed: int = 0
+) -> ExpertProblem:
+    """An IRL problem: the map ``random_terrain(size, seed)``, an expert optimal for r = w*·φ (γ), and its
+    ``n_demos`` demonstrations of ``horizon`` states from uniformly random cells (drawn with ``seed``)."""
+    terr = random_terrain(size, seed)
+    next_state, phi = grid_transitions(size), terrain_features(terr)
+    q = value_iteration(next_state, phi @ EXPERT_WEIGHTS, gamma)[1]
+    starts = np.random.default_rng(seed).integers(size * size, size=n_demos)
+    return ExpertProblem(terr, next_state, phi, q, demonstrations(next_state, np.argmax(q, axis=1), starts, horizon))

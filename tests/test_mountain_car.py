@@ -273,7 +273,7 @@ def test_tabular_three_by_three_learns_far_worse_than_rbf():
 
 def test_plain_sarsa_lambda_loop_learns_like_the_batch():
     env = mc.make_env(max_episode_steps=10_000)
-    plain = mc.run_sarsa_lambda(env, episodes=30, seed=0)
+    plain = mc.train_sarsa_lambda_plain(env, episodes=30, seed=0)
     assert plain.steps.shape == (1, 30) and plain.steps[0, 0] > 300 and plain.steps[0, -10:].mean() < 160
 
 

@@ -9,7 +9,7 @@
 * the exercise's learning check (ex1 q5) with the reference functions: statistic and time.
 
 Configuration: :func:`rlcourse.input_space.mountain_car.default_features` (Gaussian RBF on 6 × 6 and 20 × 20 grids,
-σ = 0.8 cell) and :data:`rlcourse.input_space.mountain_car.DEFAULTS` (λ = 0.95, replacing traces, α = 1 per unit ‖φ‖₁,
+σ = 0.8 cell) and :data:`rlcourse.input_space.mountain_car.SARSA_LAMBDA` (λ = 0.95, replacing traces, α = 1 per unit ‖φ‖₁,
 γ = 1, ε = 0, Q = 0 at the start). Training seed 0 throughout; evaluation resets seeded 100 + run.
 """
 from __future__ import annotations
@@ -62,7 +62,7 @@ def _speed(n_runs: int, episodes: int, n_jobs: int, plain_runs: int, plain_episo
     steps, batch_s = mc.time_it(mc.learning_curves, n_runs, episodes, seed=0, n_jobs=n_jobs)
     cpu = _cpu_seconds() - cpu
     env = mc.make_env(max_episode_steps=10_000)
-    plain, plain_s = mc.time_it(lambda: [mc.run_sarsa_lambda(env, episodes=plain_episodes, seed=k)
+    plain, plain_s = mc.time_it(lambda: [mc.train_sarsa_lambda_plain(env, episodes=plain_episodes, seed=k)
                                          for k in range(plain_runs)])
     env.close()
     # extrapolate by environment steps, so that fewer timed runs or episodes are not under-counted

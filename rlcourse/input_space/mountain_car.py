@@ -532,26 +532,30 @@ def mean_feature_sum(features: Callable[[np.ndarray], np.ndarray], resolution: i
     return float(np.mean(features(np.stack([x.ravel(), v.ravel()], axis=1)).sum(axis=1)))
 
 
-#: λ = 0.95, replacing traces, α = 1 per unit of ‖φ‖₁, γ = 1, ε = 0 (greedy), Q = 0 at the start (optimistic).
-#: Tuned on 20 runs × 100 episodes (steps over episodes 1–50 / 91–100) and on the greedy return after 300
-#: episodes (5 runs). Measured: seed 0: 143.0 / 113.2, seed 1: 138.3 / 113.0; greedy −103.7, −100.7, −103.5
-#: (seeds 0, 1, 2). Alternatives tried: one grid of 6–14 per dimension (first 50 ≈ 150–190 but 91–100 ≈
-#: 118–140 and greedy −110 … −135), 20 × 20 alone (first 50 ≈ 300), normalised RBF (slower), accumulating
-#: traces (diverge at large α), λ = 0.8–0.9 (greedy ≈ −110), step-size decay (no better).
-DEFAULTS: dict = dict(lam=0.95, alpha=1.0, gamma=1.0, epsilon=0.0, trace="replacing")
+@dataclass(frozen=True)
+class SarsaLambdaConfig:
+    """The SARSA(λ) agent of the lecture's Mountain Car runs (how it was tuned: data/input_space/TUNING.md;
+    what it reaches: ``rlcourse bench input_space``). ``alpha`` is per unit of ‖φ‖₁ (:func:`mean_feature_sum`);
+    ε = 0 is greedy, and Q = ``init`` = 0 at the start is optimistic for reward −1, which drives exploration."""
+
+    lam: float = 0.95
+    alpha: float = 1.0
+    gamma: float = 1.0
+    epsilon: float = 0.0
+    trace: TraceKind = "replacing"
+    init: float = 0.0
 
 
-def run_sarsa_lambda(
+SARSA_LAMBDA = SarsaLambdaConfig()
+
+
+def train_sarsa_lambda_plain(
     env: gym.Env,
     *,
     episodes: int,
     seed: int,
     features: FeatureMap | None = None,
-    lam: float = DEFAULTS["lam"],
-    alpha: float = DEFAULTS["alpha"],
-    gamma: float = DEFAULTS["gamma"],
-    epsilon: float = DEFAULTS["epsilon"],
-    trace: TraceKind = DEFAULTS["trace"],
+    config: SarsaLambdaConfig = SARSA_LAMBDA,
     max_steps: int = 10_000,
 ) -> SarsaRuns:
     """SARSA(λ) one run at a time on a gymnasium env (the baseline the batch version beats): the same agent,
@@ -560,17 +564,18 @@ def run_sarsa_lambda(
     """
     features = features or default_features()
     rng = np.random.default_rng(seed)
-    agent = SarsaLambda(1, int(env.action_space.n), features.n_features, alpha / mean_feature_sum(features), gamma,
-                        lam, trace)
+    c = config
+    agent = SarsaLambda(1, int(env.action_space.n), features.n_features, c.alpha / mean_feature_sum(features), c.gamma,
+                        c.lam, c.trace, c.init)
     steps = np.zeros(episodes, dtype=int)
     for episode in range(episodes):
         obs, _ = env.reset(seed=seed if episode == 0 else None)
         phi = features(obs)[None]
-        action = agent.act(phi, epsilon, rng)
+        action = agent.act(phi, c.epsilon, rng)
         for t in range(1, max_steps + 1):  # noqa: B007 (t, the episode's length, is read after the loop)
             obs, reward, terminated, truncated, _ = env.step(int(action[0]))
             phi_next = features(obs)[None]
-            action_next = agent.act(phi_next, epsilon, rng)
+            action_next = agent.act(phi_next, c.epsilon, rng)
             agent.update(phi, action, np.array([reward]), phi_next, action_next, np.array([terminated]))
             if terminated or truncated:
                 break
@@ -586,12 +591,7 @@ def train_sarsa_lambda(
     seed: int | np.random.SeedSequence,
     *,
     features: FeatureMap | None = None,
-    lam: float = DEFAULTS["lam"],
-    alpha: float = DEFAULTS["alpha"],
-    gamma: float = DEFAULTS["gamma"],
-    epsilon: float = DEFAULTS["epsilon"],
-    trace: TraceKind = DEFAULTS["trace"],
-    init: float = 0.0,
+    config: SarsaLambdaConfig = SARSA_LAMBDA,
     max_steps: int = 10_000,
     progress: bool = False,
 ) -> SarsaRuns:
@@ -600,16 +600,17 @@ def train_sarsa_lambda(
     Each run has its own weights, traces, car and episode counter; a run that ends an episode is reset
     at once, so runs drift apart in time, and a run that has finished ``episodes`` episodes is frozen.
     Episodes longer than ``max_steps`` are cut (counted as ``max_steps``; traces cleared).
-    ``alpha`` is per unit of ‖φ‖₁ (:func:`mean_feature_sum`): the update is w ← w + (α/‖φ‖₁) δ z, as
+    ``config.alpha`` is per unit of ‖φ‖₁ (:func:`mean_feature_sum`): the update is w ← w + (α/‖φ‖₁) δ z, as
     Sutton & Barto divide α by the number of tilings, so one α suits any grid (for normalised or one-hot
     features ‖φ‖₁ = 1).
     """
     features = features or default_features()
-    alpha = alpha / mean_feature_sum(features)
+    c = config
     sequence = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     env_seed, agent_seed = sequence.spawn(2)
     env, rng = BatchMountainCar(n_runs, np.random.default_rng(env_seed)), np.random.default_rng(agent_seed)
-    agent = SarsaLambda(n_runs, N_ACTIONS, features.n_features, alpha, gamma, lam, trace, init)
+    agent = SarsaLambda(n_runs, N_ACTIONS, features.n_features, c.alpha / mean_feature_sum(features), c.gamma, c.lam,
+                        c.trace, c.init)
     steps = np.zeros((n_runs, episodes), dtype=int)
     episode = np.zeros(n_runs, dtype=int)
     t = np.zeros(n_runs, dtype=int)
@@ -618,13 +619,13 @@ def train_sarsa_lambda(
 
     state = env.reset()
     phi = features(state)
-    action = agent.act(phi, epsilon, rng)
+    action = agent.act(phi, c.epsilon, rng)
     with tqdm(total=n_runs * episodes, disable=not progress, desc="SARSA(λ) episodes") as bar:
         while active.any():
             state, reward, terminated = env.step(action)
             phi_next = features(state)
             q_next = agent.q_values(phi_next)
-            action_next = batch_epsilon_greedy(q_next, epsilon, rng)
+            action_next = batch_epsilon_greedy(q_next, c.epsilon, rng)
             agent.update(phi, action, reward, phi_next, action_next, terminated, active=active,
                          q_next=q_next[runs_all, action_next])
             t += 1
@@ -637,7 +638,7 @@ def train_sarsa_lambda(
                 state = env.reset(done)
                 runs = np.flatnonzero(done)
                 phi_next[runs] = features(state[runs])
-                action_next[runs] = agent.act(phi_next[runs], epsilon, rng, runs=runs)
+                action_next[runs] = agent.act(phi_next[runs], c.epsilon, rng, runs=runs)
                 active = episode < episodes
                 bar.update(int(done.sum()))
             phi, action = phi_next, action_next
@@ -656,8 +657,6 @@ def learning_curves(
     n_runs: int,
     episodes: int,
     seed: int,
-    lam: float = DEFAULTS["lam"],
-    alpha: float = DEFAULTS["alpha"],
     *,
     n_jobs: int = 1,
     progress: bool = False,
@@ -669,7 +668,6 @@ def learning_curves(
     more runs are split into blocks of that size, block b seeded by ``SeedSequence(seed).spawn(n)[b]``, and
     the blocks run in ``n_jobs`` processes. The numbers depend on ``seed`` only, never on ``n_jobs``.
     """
-    kwargs = dict(lam=lam, alpha=alpha, **kwargs)
     if n_runs <= BLOCK_RUNS:
         return train_sarsa_lambda(n_runs, episodes, seed, progress=progress, **kwargs).steps
     sizes = [BLOCK_RUNS] * (n_runs // BLOCK_RUNS) + ([n_runs % BLOCK_RUNS] if n_runs % BLOCK_RUNS else [])

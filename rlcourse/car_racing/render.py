@@ -64,7 +64,7 @@ def score_patch(text: str) -> np.ndarray:
     pixels = pygame.surfarray.array3d(surface).astype(np.float64)  # (width, height, 3)
     wx = _box_weights(cr.STATE_W, W / cr.STATE_W, rect.left, rect.width)
     wy = _box_weights(cr.STATE_H, H / cr.STATE_H, rect.top, rect.height)
-    return np.einsum("jx,xyc,iy->ijc", wx, pixels, wy)
+    return np.einsum("jx,xyc,iy->ijc", wx, pixels, wy, optimize=True)
 
 
 def _pad(polygons: list) -> tuple[np.ndarray, np.ndarray]:

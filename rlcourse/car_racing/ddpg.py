@@ -188,8 +188,8 @@ def make_agent(obs_dim: int, low: np.ndarray, high: np.ndarray, config: DDPGConf
         critic,
         target_actor,
         target_critic,
-        torch.optim.Adam(actor.parameters(), lr=config.actor_lr),
-        torch.optim.Adam(critic.parameters(), lr=config.critic_lr),
+        torch.optim.Adam(actor.parameters(), lr=config.actor_lr, fused=True),
+        torch.optim.Adam(critic.parameters(), lr=config.critic_lr, fused=True),
     )
 
 
@@ -213,7 +213,7 @@ def ddpg_update(agent: DDPGAgent, batch: dict[str, torch.Tensor], gamma: float, 
 
     polyak_update(agent.target_critic, agent.critic, tau)
     polyak_update(agent.target_actor, agent.actor, tau)
-    return float(q_loss), float(mu_loss)
+    return float(q_loss.detach()), float(mu_loss.detach())
 
 
 def make_noise(config: DDPGConfig, half_width: np.ndarray, rng: np.random.Generator):

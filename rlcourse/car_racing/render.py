@@ -64,7 +64,12 @@ def score_patch(text: str) -> np.ndarray:
     pixels = pygame.surfarray.array3d(surface).astype(np.float64)  # (width, height, 3)
     wx = _box_weights(cr.STATE_W, W / cr.STATE_W, rect.left, rect.width)
     wy = _box_weights(cr.STATE_H, H / cr.STATE_H, rect.top, rect.height)
-    return np.einsum("jx,xyc,iy->ijc", wx, pixels, wy, optimize=True)
+    rows, cols = np.flatnonzero(wy.any(axis=1)), np.flatnonzero(wx.any(axis=1))
+    # two small einsums on the covered window (no BLAS: its threads spin on a busy machine)
+    columns = np.einsum("jx,xyc->jyc", wx[cols], pixels)
+    patch = np.zeros((cr.STATE_H, cr.STATE_W, 3))
+    patch[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1] = np.einsum("iy,jyc->ijc", wy[rows], columns)
+    return patch
 
 
 def _pad(polygons: list) -> tuple[np.ndarray, np.ndarray]:

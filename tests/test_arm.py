@@ -7,10 +7,12 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 from gymnasium.utils.env_checker import check_env
 
 import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.arm import model
+from rlcourse.arm import gps, ilqr, model, policies
+from rlcourse.arm.cost import step_costs
 from rlcourse.arm.render import BACKGROUND, LINK_COLOUR, TARGET_COLOUR, render_arm, world_to_pixel
 
 
@@ -102,3 +104,129 @@ def test_renderer_draws_the_links_where_they_are():
     assert tuple(covered[world_to_pixel((10.0, 20.0))]) == LINK_COLOUR
     with pytest.raises(ValueError, match="two joint angles"):
         render_arm([0.0], target)
+
+
+# -- fitted dynamics and LQR ------------------------------------------------------------------------------------
+def test_fit_linear_dynamics_recovers_a_known_linear_system():
+    rng = np.random.default_rng(0)
+    F_true, f_true = rng.normal(size=(3, 5)), rng.normal(size=3)
+    x, u = rng.normal(size=(40, 3)), rng.normal(size=(40, 2))
+    F, f = ilqr.fit_linear_dynamics(x, u, np.concatenate([x, u], 1) @ F_true.T + f_true)
+    np.testing.assert_allclose(F, F_true, atol=1e-10)
+    np.testing.assert_allclose(f, f_true, atol=1e-10)
+    with pytest.raises(ValueError, match="samples are x"):
+        ilqr.fit_linear_dynamics(x, u[:5], x)
+
+
+def test_time_varying_fit_follows_changing_dynamics():
+    # x_{t+1} = a_t x_t + u_t with a_t changing in time: each F_t recovers its own a_t
+    rng = np.random.default_rng(1)
+    a = np.linspace(0.5, 1.5, 10)
+    X, U = np.zeros((30, 11, 1)), rng.normal(size=(30, 11, 1))
+    X[:, 0] = rng.normal(size=(30, 1))
+    for t in range(10):
+        X[:, t + 1] = a[t] * X[:, t] + U[:, t]
+    F, _ = ilqr.fit_local_linear(np.concatenate([X[:, :-1], U[:, :-1]], 2), X[:, 1:], window=0, ridge=0.0)
+    np.testing.assert_allclose(F[:, 0, 0], a, atol=1e-8)
+
+
+def _scalar_problem(a, b, q, r, T):
+    F = np.tile([[a, b]], (T - 1, 1, 1))
+    C = np.tile(np.diag([q, r]), (T, 1, 1))
+    return F, np.zeros((T - 1, 1)), C, np.zeros((T, 2))
+
+
+def test_lqr_backward_solves_a_two_step_problem_by_hand():
+    # x' = x + u, cost ½ q x² + ½ r u² at t = 0, 1: V_1 = q, so K_0 = −q / (r + q) and Q_uu,0 = r + q
+    q, r = 2.0, 0.5
+    K, k, Quu = ilqr.lqr_backward(*_scalar_problem(1.0, 1.0, q, r, 2))
+    assert K[0, 0, 0] == pytest.approx(-q / (r + q))
+    assert K[1, 0, 0] == 0.0 and Quu[0, 0, 0] == pytest.approx(r + q)
+    np.testing.assert_allclose(k, 0.0)
+
+
+def test_lqr_backward_tends_to_the_discrete_riccati_gain():
+    # the first gain of a long horizon is the infinite-horizon gain K = −(R + BᵀPB)⁻¹BᵀPA, with P from the
+    # discrete algebraic Riccati equation, found here independently by Newton–Hewer policy iteration
+    rng = np.random.default_rng(2)
+    A = np.array([[1.0, 0.1], [0.0, 1.0]]) + 0.05 * rng.normal(size=(2, 2))
+    B = np.array([[0.0], [0.1]])
+    Qx, R = np.diag([1.0, 0.5]), np.array([[0.1]])
+    T = 400
+    F = np.tile(np.concatenate([A, B], 1), (T - 1, 1, 1))
+    C = np.tile(np.block([[Qx, np.zeros((2, 1))], [np.zeros((1, 2)), R]]), (T, 1, 1))
+    K, _, _ = ilqr.lqr_backward(F, np.zeros((T - 1, 2)), C, np.zeros((T, 3)))
+    gain = np.array([[-5.0, -5.0]])  # a stabilising start
+    for _ in range(50):
+        Acl = A + B @ gain
+        # P = Qx + gᵀRg + Aclᵀ P Acl as a linear system in vec(P)
+        P = np.linalg.solve(np.eye(4) - np.kron(Acl.T, Acl.T), (Qx + gain.T @ R @ gain).reshape(-1)).reshape(2, 2)
+        gain = -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    np.testing.assert_allclose(K[0], gain, rtol=1e-6)
+
+
+def test_lqr_backward_says_what_is_wrong():
+    F, f, C, c = _scalar_problem(1.0, 1.0, 1.0, 1.0, 3)
+    with pytest.raises(ValueError, match="T cost terms and T - 1 transitions"):
+        ilqr.lqr_backward(F, f, C[:2], c[:2])
+    C[:, 1, 1] = 0.0
+    C[:, 0, 0] = 0.0
+    with pytest.raises(ValueError, match="not positive definite"):
+        ilqr.lqr_backward(F, f, C, c)
+
+
+def test_kl_penalty_pulls_the_controller_to_the_reference():
+    # with a huge KL weight the LQR solution is the reference controller itself
+    F, f, C, c = _scalar_problem(1.0, 1.0, 1.0, 0.1, 5)
+    reference = ilqr.LinearGaussianController(np.full((5, 1, 1), -0.3), np.full((5, 1), 0.7), np.full((5, 1, 1), 0.2))
+    K, k, Quu = ilqr.lqr_backward(F, f, *ilqr.kl_penalised_cost(C, c, reference, eta=1e9))
+    np.testing.assert_allclose(K, reference.K, atol=1e-6)
+    np.testing.assert_allclose(k, reference.k, atol=1e-6)
+    np.testing.assert_allclose(1 / Quu, reference.cov, rtol=1e-6)
+
+
+def test_ilqr_brings_the_arm_to_the_target():
+    condition = model.conditions("train")[1]
+    controller, costs = ilqr.optimise_trajectory(condition, 6, 4, np.random.default_rng(0))
+    X, _ = ilqr.sample_controller(controller, condition, 2, np.random.default_rng(1))
+    assert costs[-1] < 0.2 * costs[0] or costs[-1] < 50
+    assert np.linalg.norm(X[:, -1, 4:6] - condition.target, axis=1).max() < 1.0
+
+
+# -- feature points and GPS -------------------------------------------------------------------------------------
+def test_spatial_softmax_finds_the_bright_spot():
+    maps = torch.zeros(1, 2, 5, 9)
+    maps[0, 0, 1, 6] = 50.0  # row 1 of 5, column 6 of 9
+    maps[0, 1] = 0.0  # a flat map: the centre
+    s = policies.spatial_softmax(maps)
+    np.testing.assert_allclose(s.sum(dim=(2, 3)).numpy(), 1.0, rtol=1e-6)
+    points = policies.feature_points(maps)[0].numpy()
+    np.testing.assert_allclose(points[0], [-1 + 2 * 6 / 8, -1 + 2 * 1 / 4], atol=1e-6)
+    np.testing.assert_allclose(points[1], [0.0, 0.0], atol=1e-6)
+
+
+def test_policy_inputs_say_what_each_kind_sees():
+    states = np.zeros((3, 6))
+    targets = np.ones((3, 2))
+    assert policies.policy_inputs("tgt", states, targets).shape == (3, 8)
+    assert policies.policy_inputs("blind", states, targets).shape == (3, 6)
+    with pytest.raises(ValueError, match="pass net="):
+        policies.policy_inputs("fp", states, targets)
+    with pytest.raises(ValueError, match="a policy kind is one of"):
+        policies.policy_inputs("vision", states, targets)
+
+
+def test_gps_smoke_loop_trains_a_policy_that_beats_doing_nothing():
+    torch.set_num_threads(1)
+    conditions = model.conditions("train")[:2]
+    config = gps.GPSConfig(lqr_iterations=4, gps_iterations=2, n_samples=3, epochs=20)
+    trajectories, _ = gps.pretrain_trajectories(conditions, config, seed=0)
+    result = gps.mdgps("tgt", conditions, trajectories, config, seed=0)
+    assert len(result.policy_costs) == 2 and len(result.trajectory_costs) == 2
+    idle = ilqr.LinearGaussianController.initial(1e-6)
+    idle_cost = np.mean(
+        [step_costs(*ilqr.sample_controller(idle, c, 1, np.random.default_rng(0)), c.target).sum() for c in conditions]
+    )
+    assert result.policy_costs[-1] < idle_cost
+    again = gps.mdgps("tgt", conditions, trajectories, config, seed=0)
+    assert again.policy_costs == result.policy_costs  # seeded: the same run twice

@@ -20,8 +20,8 @@ from rlcourse.arm.model import ACTION_DIM, HORIZON, STATE_DIM
 @dataclass(frozen=True)
 class CostWeights:
     distance: float = 1.0  # w_d: the end of the ramp
-    final: float = 10.0  # w_T: extra weight on the last step's distance
-    torque: float = 1e-3  # r: a 40 N·m torque costs as much as 1.3 units of distance at the ramp's end
+    final: float = 100.0  # w_T: extra weight on the last step's distance (the thesis's final binary term)
+    torque: float = 3e-4  # r: a full 100 N·m torque costs as much as 1.7 units of distance at the ramp's end
 
 
 DEFAULT_WEIGHTS = CostWeights()

@@ -230,3 +230,13 @@ def test_gps_smoke_loop_trains_a_policy_that_beats_doing_nothing():
     assert result.policy_costs[-1] < idle_cost
     again = gps.mdgps("tgt", conditions, trajectories, config, seed=0)
     assert again.policy_costs == result.policy_costs  # seeded: the same run twice
+
+
+def test_plots_return_figures():
+    from rlcourse.arm import plots
+
+    conditions = model.conditions("test")
+    X = np.stack([np.tile(model.initial_state(c.angles), (model.HORIZON, 1)) for c in conditions])
+    fig = plots.plot_reaches({"tgt": X, "blind": X}, conditions)
+    assert len(fig.axes) == 2
+    assert len(plots.plot_gps_costs({"tgt": [3.0, 2.0]}, {"tgt": [4.0, 1.0]}).axes) == 1

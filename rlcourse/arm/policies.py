@@ -60,9 +60,12 @@ class FeaturePointNet(nn.Module):
         self.convs = nn.Sequential(
             nn.Conv2d(3, channels, 7, stride=2, padding=3),
             nn.ReLU(),
+            nn.BatchNorm2d(channels),  # batch normalisation after each activation, as the thesis's network
             nn.Conv2d(channels, channels, 5, padding=2),
             nn.ReLU(),
+            nn.BatchNorm2d(channels),
             nn.Conv2d(channels, N_FEATURES, 5, padding=2),
+            nn.BatchNorm2d(N_FEATURES),
         )
         self.head = _mlp([2 * N_FEATURES, 40, 40, VISION_OUTPUTS])
         # a learned inverse temperature (Levine et al.'s α): small initial activations give a flat softmax whose

@@ -18,8 +18,9 @@ course: setup            ## build exercises/ from solutions/, grade every refere
 	$(BIN)/rlcourse build exercises
 	$(BIN)/rlcourse validate --solutions-only
 
-test: setup              ## lint, then the whole suite (notebooks executed, exercises current, validate, bad inputs)
+test: setup              ## lint and format check, then the whole suite (notebooks executed, exercises current, validate, bad inputs)
 	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q -n 2 --dist worksteal --durations=25
 
 bench: setup             ## every benchmark, with its figures beside goal and reference

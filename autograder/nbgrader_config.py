@@ -9,6 +9,7 @@ Autograde executes nothing: its Execute step is replaced by the course's grading
 which grades the submitted file in isolated processes, hidden checks included, and writes each test
 cell's output so that nbgrader records the engine's points (the same as `rlcourse grade`).
 """
+
 import os
 import warnings
 
@@ -42,5 +43,12 @@ c.Execute.timeout = 600  # `nbgrader validate` only (each question has its own l
 c.GenerateAssignment.create_assignment = True
 c.OverwriteCells.add_missing_cells = True  # a deleted test cell comes back and gets the engine's points
 # nbgrader's default list with Execute (a kernel running the submission) replaced by the grading engine
-c.Autograde.autograde_preprocessors = [EngineGrades, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
-                                       SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]
+c.Autograde.autograde_preprocessors = [
+    EngineGrades,
+    IgnorePattern,
+    ClearMetadataPreprocessor,
+    LimitOutput,
+    SaveAutoGrades,
+    AssignLatePenalties,
+    CheckCellMetadata,
+]

@@ -1,4 +1,5 @@
 """rlcourse: library, exercises and autograder for 'TD-learning in continuous space'."""
+
 from __future__ import annotations
 
 from rlcourse.envs import register_envs

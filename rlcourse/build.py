@@ -8,6 +8,7 @@ release    the student bundle: the student library (rlcourse.studentlib: no refe
            checks answering from the references' recorded answers, executed lectures; no solutions (unless
            ``--with-solutions exN`` after a deadline), no hidden checks, no mistakes catalogue
 """
+
 from __future__ import annotations
 
 import ast
@@ -73,9 +74,18 @@ def generate(course: Course, exercise_id: str, release_dir: Path, work: Path | N
     ``work`` holds nbgrader's gradebook (which this fills with the assignment); a temporary one by default."""
     with tempfile.TemporaryDirectory(prefix="rlcourse-nbgrader-") as tmp:
         proc = subprocess.run(
-            [str(BIN / "nbgrader"), "generate_assignment", exercise_id, "--force",
-             f"--CourseDirectory.release_directory={release_dir}"],
-            cwd=course.root / "autograder", env=_nbgrader_env(str(work or tmp)), capture_output=True, text=True)
+            [
+                str(BIN / "nbgrader"),
+                "generate_assignment",
+                exercise_id,
+                "--force",
+                f"--CourseDirectory.release_directory={release_dir}",
+            ],
+            cwd=course.root / "autograder",
+            env=_nbgrader_env(str(work or tmp)),
+            capture_output=True,
+            text=True,
+        )
     if proc.returncode != 0:
         raise RuntimeError(f"nbgrader generate_assignment {exercise_id} failed:\n{proc.stdout}{proc.stderr}")
     return release_dir / exercise_id / course.exercise(exercise_id).notebook
@@ -94,8 +104,11 @@ def build_exercises(course: Course, check: bool = False) -> int:
                 shutil.copyfile(built, ex.release)
                 print(f"built {ex.release.relative_to(course.root)}")
     for ex in stale:
-        print(f"{ex.release.relative_to(course.root)} is out of date with "
-              f"{ex.source.relative_to(course.root)}: run `rlcourse build exercises` and commit", file=sys.stderr)
+        print(
+            f"{ex.release.relative_to(course.root)} is out of date with "
+            f"{ex.source.relative_to(course.root)}: run `rlcourse build exercises` and commit",
+            file=sys.stderr,
+        )
     if check and not stale:
         print("exercises/ is current")
     return 1 if stale else 0
@@ -106,8 +119,11 @@ def build_executed(course: Course, what: str, out: Path) -> int:
 
     from rlcourse.notebooks import execute, write_html
 
-    sources = ([ex.source for ex in course.exercises] if what == "solutions"
-               else [course.root / lec.notebook for lec in course.lectures])
+    sources = (
+        [ex.source for ex in course.exercises]
+        if what == "solutions"
+        else [course.root / lec.notebook for lec in course.lectures]
+    )
     for src in sources:
         target = out / src.relative_to(course.root / ("solutions" if what == "solutions" else "lectures"))
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -119,17 +135,21 @@ def build_executed(course: Course, what: str, out: Path) -> int:
 
 
 MARKER = ".rlcourse-bundle"  # in a folder `rlcourse build release` made: the only kind it replaces unasked
-RECORDED = "recorded.json"    # autograder/exN/: the references' answers to the calls of the public checks
-RECORDED_PROLOGUE = ("from pathlib import Path as _Path\n\nfrom rlcourse.studentlib import use_recorded_answers\n\n"
-                     f"use_recorded_answers(_Path(__file__).with_name({RECORDED!r}))  # the checker's side only\n")
+RECORDED = "recorded.json"  # autograder/exN/: the references' answers to the calls of the public checks
+RECORDED_PROLOGUE = (
+    "from pathlib import Path as _Path\n\nfrom rlcourse.studentlib import use_recorded_answers\n\n"
+    f"use_recorded_answers(_Path(__file__).with_name({RECORDED!r}))  # the checker's side only\n"
+)
 
 
 def prepare_out(out: Path, force: bool) -> None:
     """Empty ``out`` for a new bundle; a non-empty folder this command did not make is refused unless ``force``."""
     if out.exists() and any(out.iterdir()):
         if not (out / MARKER).is_file() and not force:
-            raise SystemExit(f"--out {out} is not empty and was not made by `rlcourse build release` (no {MARKER} "
-                             "in it): choose a new or empty folder, or pass --force to replace its contents")
+            raise SystemExit(
+                f"--out {out} is not empty and was not made by `rlcourse build release` (no {MARKER} "
+                "in it): choose a new or empty folder, or pass --force to replace its contents"
+            )
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -148,10 +168,14 @@ def executed_lectures(course: Course, source: Path | None) -> dict[str, Path | N
     for lec in course.lectures:
         own = course.root / lec.notebook
         copy = folder / own.name
-        current = copy.is_file() and _code_cells(json.loads(copy.read_text())) == _code_cells(json.loads(own.read_text()))
+        current = copy.is_file() and _code_cells(json.loads(copy.read_text())) == _code_cells(
+            json.loads(own.read_text())
+        )
         if source is not None and not current:
-            raise SystemExit(f"--lectures-from {source}: {own.name} is missing or its code differs from "
-                             f"{lec.notebook}: run `rlcourse build lectures --out {source}` again")
+            raise SystemExit(
+                f"--lectures-from {source}: {own.name} is missing or its code differs from "
+                f"{lec.notebook}: run `rlcourse build lectures --out {source}` again"
+            )
         if current and not has_outputs(json.loads(copy.read_text())):
             raise SystemExit(f"{copy} has no outputs: it was not executed (run `rlcourse build lectures`)")
         found[lec.notebook] = copy if current else None
@@ -165,17 +189,21 @@ def record_public_answers(course: Course, exercise_id: str, targets: list[Withhe
     from rlcourse.studentlib import CallRecorder
 
     with CallRecorder(targets, callers={str(course.exercise(exercise_id).checks_dir / "public.py")}) as recorder:
-        result = grade_notebook(exercise_id, course.exercise(exercise_id).source, course=course,
-                                isolation="preferred")
-    print(f"recorded {len(recorder.table)} answers of the references for {exercise_id}'s public checks "
-          f"(the solution scores {result.score:g}/{result.max_score:g} on them; left to the instructor's grader: "
-          f"{recorder.unplain} calls with objects, exceptions or changes in place; {recorder.failed} failed; "
-          f"{recorder.dropped} made inside library code for {len(recorder.closed)} checks, dropped past "
-          f"{recorder.budget // 2**20} MB a check)")
+        result = grade_notebook(exercise_id, course.exercise(exercise_id).source, course=course, isolation="preferred")
+    print(
+        f"recorded {len(recorder.table)} answers of the references for {exercise_id}'s public checks "
+        f"(the solution scores {result.score:g}/{result.max_score:g} on them; left to the instructor's grader: "
+        f"{recorder.unplain} calls with objects, exceptions or changes in place; {recorder.failed} failed; "
+        f"{recorder.dropped} made inside library code for {len(recorder.closed)} checks, dropped past "
+        f"{recorder.budget // 2**20} MB a check)"
+    )
     if result.score < result.max_score:
-        print(f"warning: the solution of {exercise_id} does not pass all its public checks here, so the bundle "
-              "lacks their answers: its checks may tell a finished notebook that only the instructor's grader "
-              "can decide them", file=sys.stderr)
+        print(
+            f"warning: the solution of {exercise_id} does not pass all its public checks here, so the bundle "
+            "lacks their answers: its checks may tell a finished notebook that only the instructor's grader "
+            "can decide them",
+            file=sys.stderr,
+        )
     return recorder.table
 
 
@@ -187,8 +215,15 @@ def _manifest_for(course: Course, exercise_ids: list[str]) -> str:
     return head + "".join(kept)
 
 
-def build_release(course: Course, out: Path, *, exercises: list[str] | None = None,
-                  with_solutions: list[str] = (), lectures_from: Path | None = None, force: bool = False) -> int:
+def build_release(
+    course: Course,
+    out: Path,
+    *,
+    exercises: list[str] | None = None,
+    with_solutions: list[str] = (),
+    lectures_from: Path | None = None,
+    force: bool = False,
+) -> int:
     """The student bundle: the student library, the exercises, their public checks (answering from recorded
     calls), the lectures executed, a student README; ``with_solutions`` adds those exercises' solutions."""
     import nbformat
@@ -200,8 +235,10 @@ def build_release(course: Course, out: Path, *, exercises: list[str] | None = No
     for eid in [*released, *with_solutions]:
         course.exercise(eid)  # an unknown id: a clear error before anything is written
     if set(with_solutions) - set(released):
-        raise SystemExit(f"--with-solutions {' '.join(sorted(set(with_solutions) - set(released)))}: "
-                         "not among the released exercises")
+        raise SystemExit(
+            f"--with-solutions {' '.join(sorted(set(with_solutions) - set(released)))}: "
+            "not among the released exercises"
+        )
     prepare_out(out, force)
     lectures = executed_lectures(course, lectures_from)
     root = course.root
@@ -234,8 +271,10 @@ def build_release(course: Course, out: Path, *, exercises: list[str] | None = No
             nbformat.write(nb, target)
             print(f"executed {lec.notebook} in {seconds:.1f} s")
     (out / "README.md").write_text(STUDENT_README.format(name=course.name))
-    (out / MARKER).write_text(json.dumps({"exercises": released, "with_solutions": list(with_solutions),
-                                          "library": content_hash(items)}) + "\n")
+    (out / MARKER).write_text(
+        json.dumps({"exercises": released, "with_solutions": list(with_solutions), "library": content_hash(items)})
+        + "\n"
+    )
     print(f"student bundle in {out}")
     return 0
 
@@ -252,12 +291,26 @@ def _with_prologue(source: str) -> str:
     return "".join(lines[:after]) + RECORDED_PROLOGUE + "".join(lines[after:])
 
 
-def main(what: str, check: bool = False, out: Path | None = None, *, exercises: list[str] | None = None,
-         with_solutions: list[str] = (), lectures_from: Path | None = None, force: bool = False) -> int:
+def main(
+    what: str,
+    check: bool = False,
+    out: Path | None = None,
+    *,
+    exercises: list[str] | None = None,
+    with_solutions: list[str] = (),
+    lectures_from: Path | None = None,
+    force: bool = False,
+) -> int:
     course = load_course()
     if what == "exercises":
         return build_exercises(course, check=check)
     if what in ("solutions", "lectures"):
         return build_executed(course, what, out or course.root / "build" / what)
-    return build_release(course, out or course.root / "build" / "release", exercises=exercises,
-                         with_solutions=with_solutions, lectures_from=lectures_from, force=force)
+    return build_release(
+        course,
+        out or course.root / "build" / "release",
+        exercises=exercises,
+        with_solutions=with_solutions,
+        lectures_from=lectures_from,
+        force=force,
+    )

@@ -2,6 +2,7 @@
 
 Loaded with ``tomllib`` and validated with errors that say what is wrong and where to fix it.
 """
+
 from __future__ import annotations
 
 import os
@@ -47,7 +48,7 @@ class Exercise:
     preload: tuple[str, ...] = ()
     withhold: tuple[str, ...] = ()
     root: Path = field(default=Path("."), compare=False)
-    call_limit: float | None = None      # seconds one call of the student's code may take (None: the question's)
+    call_limit: float | None = None  # seconds one call of the student's code may take (None: the question's)
 
     @property
     def source(self) -> Path:
@@ -150,8 +151,10 @@ def _call_limit(table: dict, eid: str) -> float | None:
         return None
     value = _require(table, "call_limit", f"exercise {eid}", (int, float))
     if value <= 0:
-        raise CourseError(f"{MANIFEST}: exercise {eid} has call_limit = {value}; it must be a positive number of "
-                          "seconds (or left out: a call may then take the whole question's time)")
+        raise CourseError(
+            f"{MANIFEST}: exercise {eid} has call_limit = {value}; it must be a positive number of "
+            "seconds (or left out: a call may then take the whole question's time)"
+        )
     return float(value)
 
 
@@ -167,9 +170,14 @@ def load(root: Path | None = None, check_notebooks: bool = True) -> Course:
         raise CourseError(f"{path} is not valid TOML: {exc}") from None
     meta = _require(data, "course", "the file", dict)
     lectures = tuple(
-        Lecture(_require(t, "id", "[[lecture]]", str), t.get("title", ""), int(t.get("part", 0)),
-                _require(t, "notebook", "[[lecture]]", str))
-        for t in data.get("lecture", []))
+        Lecture(
+            _require(t, "id", "[[lecture]]", str),
+            t.get("title", ""),
+            int(t.get("part", 0)),
+            _require(t, "notebook", "[[lecture]]", str),
+        )
+        for t in data.get("lecture", [])
+    )
     exercises = []
     seen: set[str] = set()
     for t in data.get("exercise", []):
@@ -182,12 +190,22 @@ def load(root: Path | None = None, check_notebooks: bool = True) -> Course:
         dupes = sorted({i for i in ids if ids.count(i) > 1})
         if dupes:
             raise CourseError(f"{MANIFEST}: exercise {eid} declares question {', '.join(dupes)} twice")
-        exercises.append(Exercise(
-            eid, t.get("title", ""), int(t.get("part", 0)), _require(t, "notebook", f"exercise {eid}", str),
-            questions, float(t.get("time_limit", 30)), int(t.get("memory_mb", 3072)),
-            tuple(t.get("preload", ())), tuple(t.get("withhold", ())), root, _call_limit(t, eid)))
-    course = Course(_require(meta, "name", "[course]", str), int(meta.get("seed", 0)), root, lectures,
-                    tuple(exercises))
+        exercises.append(
+            Exercise(
+                eid,
+                t.get("title", ""),
+                int(t.get("part", 0)),
+                _require(t, "notebook", f"exercise {eid}", str),
+                questions,
+                float(t.get("time_limit", 30)),
+                int(t.get("memory_mb", 3072)),
+                tuple(t.get("preload", ())),
+                tuple(t.get("withhold", ())),
+                root,
+                _call_limit(t, eid),
+            )
+        )
+    course = Course(_require(meta, "name", "[course]", str), int(meta.get("seed", 0)), root, lectures, tuple(exercises))
     if check_notebooks:
         validate_notebooks(course)
     return course
@@ -203,16 +221,19 @@ def validate_notebooks(course: Course) -> None:
         # The source in the instructor's repository; the released notebook in a student bundle.
         notebook = ex.source if ex.source.is_file() else ex.release
         if not notebook.is_file():
-            raise CourseError(f"{MANIFEST}: exercise {ex.id} has no notebook at "
-                              f"{ex.source.relative_to(course.root)}")
+            raise CourseError(f"{MANIFEST}: exercise {ex.id} has no notebook at {ex.source.relative_to(course.root)}")
         cells = graded_cells(read_notebook(notebook), ex.id)
         for q in ex.questions:
             if q.id not in cells:
-                raise CourseError(f"{notebook.name}: no graded cell for {ex.id} {q.id} "
-                                  f"(expected nbgrader grade_id {ex.id}-{q.id}-check or -answer)")
+                raise CourseError(
+                    f"{notebook.name}: no graded cell for {ex.id} {q.id} "
+                    f"(expected nbgrader grade_id {ex.id}-{q.id}-check or -answer)"
+                )
             if abs(cells[q.id] - q.points) > 1e-9:
-                raise CourseError(f"{ex.id} {q.id}: {MANIFEST} gives {q.points:g} points but the notebook's "
-                                  f"nbgrader metadata gives {cells[q.id]:g}; make them agree")
+                raise CourseError(
+                    f"{ex.id} {q.id}: {MANIFEST} gives {q.points:g} points but the notebook's "
+                    f"nbgrader metadata gives {cells[q.id]:g}; make them agree"
+                )
         extra = sorted(set(cells) - {q.id for q in ex.questions})
         if extra:
             raise CourseError(f"{notebook.name} grades {', '.join(extra)}, which {MANIFEST} does not declare")

@@ -1,4 +1,5 @@
 """Executing notebooks with Jupyter (nbclient) and keeping committed notebooks free of outputs."""
+
 from __future__ import annotations
 
 import os
@@ -23,7 +24,9 @@ def _environment(**values: str):
                 os.environ[k] = v
 
 
-def execute(path: Path, *, timeout: int = 600, env: dict[str, str] | None = None) -> tuple[nbformat.NotebookNode, float]:
+def execute(
+    path: Path, *, timeout: int = 600, env: dict[str, str] | None = None
+) -> tuple[nbformat.NotebookNode, float]:
     """Run a notebook top to bottom in a fresh kernel (working folder: the notebook's own); returns the
     executed notebook and the seconds it took. Raises ``nbclient.exceptions.CellExecutionError`` on a
     failing cell."""
@@ -31,18 +34,21 @@ def execute(path: Path, *, timeout: int = 600, env: dict[str, str] | None = None
 
     path = Path(path).resolve()
     nb = nbformat.read(path, as_version=4)
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                            resources={"metadata": {"path": str(path.parent)}})
+    client = NotebookClient(
+        nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    )
     start = time.perf_counter()
-    with _environment(MPLBACKEND="module://matplotlib_inline.backend_inline", RLCOURSE_NOTEBOOK=str(path),
-                      **(env or {})):
+    with _environment(
+        MPLBACKEND="module://matplotlib_inline.backend_inline", RLCOURSE_NOTEBOOK=str(path), **(env or {})
+    ):
         client.execute()
     return nb, time.perf_counter() - start
 
 
 def has_outputs(nb: dict) -> bool:
-    return any(c.get("outputs") or c.get("execution_count") for c in nb.get("cells", [])
-               if c.get("cell_type") == "code")
+    return any(
+        c.get("outputs") or c.get("execution_count") for c in nb.get("cells", []) if c.get("cell_type") == "code"
+    )
 
 
 MATHJAX_CONFIG = "TeX-AMS_CHTML-full,Safe"  # nbconvert's own default configuration of MathJax 2

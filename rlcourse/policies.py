@@ -11,6 +11,7 @@ without ties use one draw per choice (the streams of ex1's learning check depend
 :func:`epsilon_greedy` and :func:`batch_epsilon_greedy` are answers of ex1 q3 (withheld from the student library).
 DQN (rlcourse.dqn.train) keeps its own two-line choice: ex4's students train with it before they have done ex1.
 """
+
 from __future__ import annotations
 
 import numpy as np

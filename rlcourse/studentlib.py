@@ -12,6 +12,7 @@ folder to put first on ``sys.path``. The student bundle (:mod:`rlcourse.build`) 
 solution (:func:`use_recorded_answers`), but only in the checker that loaded the table, never in the student's
 process.
 """
+
 from __future__ import annotations
 
 import ast
@@ -43,15 +44,15 @@ PACKAGE = Path(__file__).resolve().parent
 IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints")
 _COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}  # numba decorators
 UNUSED_SECONDS = 24 * 3600  # a student library no grading run asked for in a day is removed
-CHECK_BUDGET = 2**22        # bytes of answers to a check's nested calls (a learning loop's) before they are dropped
+CHECK_BUDGET = 2**22  # bytes of answers to a check's nested calls (a learning loop's) before they are dropped
 
 
 @dataclass(frozen=True)
 class Withheld:
-    module: str      # "rlcourse.input_space.linear"
-    qualname: str    # "sarsa_update", "SarsaLambda" or "SarsaLambda.update"
+    module: str  # "rlcourse.input_space.linear"
+    qualname: str  # "sarsa_update", "SarsaLambda" or "SarsaLambda.update"
     exercise: str
-    question: str    # "" for a twin whose name is not a question's function
+    question: str  # "" for a twin whose name is not a question's function
 
     @property
     def target(self) -> str:
@@ -70,8 +71,10 @@ def withheld(course: Course) -> list[Withheld]:
         for target in ex.withhold:
             module, sep, qualname = target.partition(":")
             if not sep or not module.startswith("rlcourse") or not qualname:
-                raise ValueError(f"course.toml: exercise {ex.id} withholds {target!r}; write it as "
-                                 "'rlcourse.module:name' or 'rlcourse.module:Class.method'")
+                raise ValueError(
+                    f"course.toml: exercise {ex.id} withholds {target!r}; write it as "
+                    "'rlcourse.module:name' or 'rlcourse.module:Class.method'"
+                )
             question = next((q.id for q in ex.autograded if set(qualname.split(".")) & set(q.functions)), "")
             found.setdefault(target, Withheld(module, qualname, ex.id, question))
     return list(found.values())
@@ -79,41 +82,63 @@ def withheld(course: Course) -> list[Withheld]:
 
 # ---------------------------------------------------------------- the AST transformation
 
+
 def _stub_body(item: Withheld, answering: bool) -> list[ast.stmt]:
     if answering:
-        code = (f"return __import__('rlcourse.studentlib', fromlist=['recorded_answer'])"
-                f".recorded_answer({item.target!r}, {item.message!r}, locals())")
+        code = (
+            f"return __import__('rlcourse.studentlib', fromlist=['recorded_answer'])"
+            f".recorded_answer({item.target!r}, {item.message!r}, locals())"
+        )
     else:
         code = f"raise NotImplementedError({item.message!r})"
     return parse_python(code).body
 
 
 def _is_compiled(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
-    names = {n.id if isinstance(n, ast.Name) else n.attr for d in node.decorator_list
-             for n in ast.walk(d) if isinstance(n, (ast.Name, ast.Attribute))}
+    names = {
+        n.id if isinstance(n, ast.Name) else n.attr
+        for d in node.decorator_list
+        for n in ast.walk(d)
+        if isinstance(n, (ast.Name, ast.Attribute))
+    }
     return bool(names & _COMPILED)
 
 
 def _stub_function(node: ast.FunctionDef | ast.AsyncFunctionDef, item: Withheld, answering: bool) -> ast.stmt:
     # in the bundle a compiled kernel's stub is plain Python, so that it can look its answer up
     decorators = [] if answering and _is_compiled(node) else node.decorator_list
-    stub = type(node)(name=node.name, args=node.args, decorator_list=decorators, returns=node.returns,
-                      type_comment=None, body=_stub_body(item, answering),
-                      **({"type_params": node.type_params} if hasattr(node, "type_params") else {}))
+    stub = type(node)(
+        name=node.name,
+        args=node.args,
+        decorator_list=decorators,
+        returns=node.returns,
+        type_comment=None,
+        body=_stub_body(item, answering),
+        **({"type_params": node.type_params} if hasattr(node, "type_params") else {}),
+    )
     return ast.fix_missing_locations(ast.copy_location(stub, node))
 
 
 def _stub_class(node: ast.ClassDef, item: Withheld) -> ast.ClassDef:
     """The class with only its methods' signatures, each raising; decorators (a dataclass's generated
     ``__init__``) go, and an ``__init__`` that raises takes their place when the class had none."""
-    methods = [_stub_function(n, item, answering=False) for n in node.body
-               if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))]
+    methods = [
+        _stub_function(n, item, answering=False)
+        for n in node.body
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
+    ]
     if not any(m.name == "__init__" for m in methods):
         init = parse_python("def __init__(self, *args, **kwargs): pass").body[0]
         init.body = _stub_body(item, answering=False)
         methods.insert(0, init)
-    stub = ast.ClassDef(name=node.name, bases=node.bases, keywords=node.keywords, decorator_list=[], body=methods,
-                        **({"type_params": node.type_params} if hasattr(node, "type_params") else {}))
+    stub = ast.ClassDef(
+        name=node.name,
+        bases=node.bases,
+        keywords=node.keywords,
+        decorator_list=[],
+        body=methods,
+        **({"type_params": node.type_params} if hasattr(node, "type_params") else {}),
+    )
     return ast.fix_missing_locations(ast.copy_location(stub, node))
 
 
@@ -134,8 +159,10 @@ def strip_source(source: str, items: list[Withheld], answering: bool = False, fi
     wanted = {item.qualname: item for item in items}
     missing = sorted(set(wanted) - set(defined))
     if missing:
-        raise ValueError(f"course.toml withholds {', '.join(missing)} from {filename}, which defines no such "
-                         "function or class (a def or class statement): fix the withhold list")
+        raise ValueError(
+            f"course.toml withholds {', '.join(missing)} from {filename}, which defines no such "
+            "function or class (a def or class statement): fix the withhold list"
+        )
     # outermost first, so that a method inside a withheld class is covered by the class's stub
     replacements: list[tuple[int, int, str]] = []
     for qualname in sorted(wanted, key=lambda q: q.count(".")):
@@ -148,7 +175,7 @@ def strip_source(source: str, items: list[Withheld], answering: bool = False, fi
         text = "".join(f"{indent}{line}\n" for line in ast.unparse(stub).splitlines())
         replacements.append((first, node.end_lineno, text))
     for first, last, text in sorted(replacements, reverse=True):
-        lines[first - 1:last] = [text]
+        lines[first - 1 : last] = [text]
     result = "".join(lines)
     compile(result, filename, "exec")  # a stub that does not compile is a bug here, not in the course
     return result
@@ -156,15 +183,20 @@ def strip_source(source: str, items: list[Withheld], answering: bool = False, fi
 
 def _module_file(item: Withheld) -> Path:
     relative = Path(*item.module.split(".")[1:])
-    path = PACKAGE / relative / "__init__.py" if (PACKAGE / relative).is_dir() else PACKAGE / relative.with_suffix(".py")
+    path = (
+        PACKAGE / relative / "__init__.py" if (PACKAGE / relative).is_dir() else PACKAGE / relative.with_suffix(".py")
+    )
     if not path.is_file():
-        raise ValueError(f"course.toml withholds {item.target}, but there is no module {item.module} "
-                         f"({path} does not exist): fix the withhold list")
+        raise ValueError(
+            f"course.toml withholds {item.target}, but there is no module {item.module} "
+            f"({path} does not exist): fix the withhold list"
+        )
     return path
 
 
-def write_library(dest: Path, items: list[Withheld], answering: bool = False,
-                  keep: frozenset[str] = frozenset()) -> Path:
+def write_library(
+    dest: Path, items: list[Withheld], answering: bool = False, keep: frozenset[str] = frozenset()
+) -> Path:
     """Copy ``rlcourse/`` into ``dest/rlcourse`` (no caches) with ``items``
     stubbed, except those whose target is in ``keep`` (an exercise released with its solutions); returns ``dest``."""
     shutil.copytree(PACKAGE, dest / "rlcourse", ignore=IGNORED)
@@ -225,6 +257,7 @@ def _prune(home: Path) -> None:
 
 
 # ---------------------------------------------------------------- recorded answers (the bundle's checker side)
+
 
 class InstructorOnly(RuntimeError):
     """A public check asked a stripped reference about inputs the bundle has no recorded answer for."""
@@ -298,8 +331,10 @@ def recorded_answer(target: str, message: str, arguments: dict[str, Any]) -> Any
         raise NotImplementedError(message)
     entry = _TABLE.get(call_key(target, arguments))
     if entry is None:
-        raise InstructorOnly(f"{target} has no recorded answer for these inputs (the reference is not in the "
-                             "student bundle): this check can only be decided by the instructor's grader")
+        raise InstructorOnly(
+            f"{target} has no recorded answer for these inputs (the reference is not in the "
+            "student bundle): this check can only be decided by the instructor's grader"
+        )
     for name, value in entry.get("mutated", {}).items():
         arguments[name][...] = from_plain(_unjsonable(value))
     return from_plain(_unjsonable(entry["value"]))
@@ -335,7 +370,7 @@ class CallRecorder:
         self.callers, self.budget = set(callers), budget
         self._nested: dict[Any, set[str]] = {}  # per check (its code): keys first recorded further down
         self._spent: dict[Any, int] = {}
-        self.closed: set[Any] = set()           # checks whose nested calls outgrew the budget
+        self.closed: set[Any] = set()  # checks whose nested calls outgrew the budget
         self.codes: dict[Any, str] = {}
         for item in items:
             if "." in item.qualname:  # a method: its instance is not plain data, so never recorded
@@ -348,7 +383,7 @@ class CallRecorder:
                 self.codes[code] = item.target
         self.table: dict[str, dict] = {}
         self.unplain = 0  # calls left to the instructor: not plain data, an exception, or an in-place change
-        self.failed = 0   # calls that could not be recorded because of an error here
+        self.failed = 0  # calls that could not be recorded because of an error here
         self.dropped = 0  # recorded nested calls dropped when their check outgrew its budget
 
     def _trace(self, frame, event: str, arg: Any):
@@ -389,8 +424,9 @@ class CallRecorder:
             frame = frame.f_back
         return check
 
-    def _returned(self, target: str, key: str, before: dict, arguments: dict, value: Any, raised: bool,
-                  nested_in: Any) -> None:
+    def _returned(
+        self, target: str, key: str, before: dict, arguments: dict, value: Any, raised: bool, nested_in: Any
+    ) -> None:
         """``nested_in``: the check a nested call was made for, None for a check's own call."""
         try:
             changed = [k for k in arguments if call_key(target, {k: arguments[k]}) != call_key(target, {k: before[k]})]

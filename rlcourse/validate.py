@@ -7,6 +7,7 @@ A mistake notebook holds only the answer cells it changes (same nbgrader ``grade
 and declares in its metadata ``{"rlcourse": {"mistake": "what is wrong", "loses": {"q4": 1.5}}}``; it is
 graded as the solution with those cells replaced.
 """
+
 from __future__ import annotations
 
 import ast
@@ -34,7 +35,8 @@ _RETURNS = {  # what every function (or method) of a standard mistake returns, f
 @dataclass(frozen=True)
 class StandardMistake:
     """The solution with graded functions redefined as ``kind`` says; it must earn 0 on ``questions``."""
-    name: str                    # "<kind>:<function>" or "<kind>:all"
+
+    name: str  # "<kind>:<function>" or "<kind>:all"
     notebook: dict
     questions: tuple[str, ...]
 
@@ -86,8 +88,9 @@ def _redefinition(kind: str, definition: ast.stmt) -> str:
     if isinstance(definition, ast.FunctionDef):
         return f"{head}def {definition.name}(*args, **kwargs):\n{_body(kind, '    ')}"
     methods = [m.name for m in definition.body if isinstance(m, ast.FunctionDef) and m.name != "__init__"]
-    return (f"{head}class {definition.name}:\n    def __init__(self, *args, **kwargs):\n        pass\n"
-            + "".join(f"\n    def {m}(self, *args, **kwargs):\n{_body(kind, '        ')}" for m in methods))
+    return f"{head}class {definition.name}:\n    def __init__(self, *args, **kwargs):\n        pass\n" + "".join(
+        f"\n    def {m}(self, *args, **kwargs):\n{_body(kind, '        ')}" for m in methods
+    )
 
 
 def _with_redefinitions(solution: dict, code: dict[str, list[str]]) -> dict:
@@ -109,15 +112,18 @@ def standard_mistakes(course: Course, ex: Exercise) -> list[StandardMistake]:
     functions = graded_functions(ex)
     missing = [f for f in functions if f not in definitions]
     if missing:
-        raise ValueError(f"{course.root.name}/course.toml grades {', '.join(missing)} in {ex.id}, but no answer "
-                         f"cell of {ex.source.name} defines it at top level")
+        raise ValueError(
+            f"{course.root.name}/course.toml grades {', '.join(missing)} in {ex.id}, but no answer "
+            f"cell of {ex.source.name} defines it at top level"
+        )
     mistakes = []
     for kind in STANDARD_KINDS:
         code = {f: _redefinition(kind, definitions[f][1]) for f in functions}
         for f in functions:
             questions = tuple(q.id for q in ex.autograded if f in q.functions)
-            mistakes.append(StandardMistake(f"{kind}:{f}", _with_redefinitions(
-                solution, {definitions[f][0]: [code[f]]}), questions))
+            mistakes.append(
+                StandardMistake(f"{kind}:{f}", _with_redefinitions(solution, {definitions[f][0]: [code[f]]}), questions)
+            )
         cells: dict[str, list[str]] = {}
         for f in functions:
             cells.setdefault(definitions[f][0], []).append(code[f])
@@ -138,12 +144,12 @@ def validate_standard(course: Course, ex: Exercise) -> list[str]:
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / ex.notebook
             path.write_text(json.dumps(mistake.notebook))
-            result = grade_notebook(ex.id, path, hidden=True, course=course, jobs=2,
-                                    questions=list(mistake.questions))
+            result = grade_notebook(ex.id, path, hidden=True, course=course, jobs=2, questions=list(mistake.questions))
         earned = paid(result)
         points = {q.id: q.points for q in result.graded}
-        detail = "; ".join(f"{q} earns {points[q]:g} (checks passed: {', '.join(names) or 'none'})"
-                           for q, names in earned.items())
+        detail = "; ".join(
+            f"{q} earns {points[q]:g} (checks passed: {', '.join(names) or 'none'})" for q, names in earned.items()
+        )
         verdict = f"{detail} PAYS" if earned else f"0 on {', '.join(mistake.questions)} ok"
         print(f"{ex.id} standard {mistake.name}: {verdict}", flush=True)
         if earned:
@@ -162,8 +168,9 @@ def validate_exercise(course: Course, ex: Exercise, solutions_only: bool = False
     ok = solution.score == solution.max_score
     print(f"{ex.id} solution: {solution.score:g}/{solution.max_score:g} {'ok' if ok else 'NOT FULL MARKS'}")
     if not ok:
-        problems += [f"{ex.id} solution {q.id}: {q.verdict} — {q.message}" for q in solution.graded
-                     if q.points < q.max_points]
+        problems += [
+            f"{ex.id} solution {q.id}: {q.verdict} — {q.message}" for q in solution.graded if q.points < q.max_points
+        ]
     if solutions_only:
         return problems, solution
     stub = grade_notebook(ex.id, ex.release, hidden=True, course=course, jobs=2)
@@ -175,8 +182,10 @@ def validate_exercise(course: Course, ex: Exercise, solutions_only: bool = False
     source = read_notebook(ex.source)
     mistakes = sorted((ex.checks_dir / "mistakes").glob("*.ipynb"))
     if len(mistakes) < MIN_MISTAKES:
-        problems.append(f"{ex.id} catalogues {len(mistakes)} mistakes in {ex.checks_dir / 'mistakes'}; "
-                        f"every exercise needs at least {MIN_MISTAKES}")
+        problems.append(
+            f"{ex.id} catalogues {len(mistakes)} mistakes in {ex.checks_dir / 'mistakes'}; "
+            f"every exercise needs at least {MIN_MISTAKES}"
+        )
     for path in mistakes:
         mistake = read_notebook(path)
         what, loses = declared_losses(mistake, path)
@@ -184,8 +193,7 @@ def validate_exercise(course: Course, ex: Exercise, solutions_only: bool = False
             merged = Path(tmp) / ex.notebook
             merged.write_text(json.dumps(mistake_notebook(source, mistake, path)))
             # only the questions it must lose points on: the rest of the notebook is the solution
-            got = _scores(grade_notebook(ex.id, merged, hidden=True, course=course, jobs=2,
-                                         questions=sorted(loses)))
+            got = _scores(grade_notebook(ex.id, merged, hidden=True, course=course, jobs=2, questions=sorted(loses)))
         lost = {q: full[q] - got[q] for q in loses}
         caught = all(lost[q] >= loses[q] - 1e-9 for q in loses)
         detail = ", ".join(f"{q} lost {lost[q]:g} (needs {loses[q]:g})" for q in loses)
@@ -195,8 +203,7 @@ def validate_exercise(course: Course, ex: Exercise, solutions_only: bool = False
     return problems, solution
 
 
-def validate(exercise_ids: list[str] | None = None, solutions_only: bool = False,
-             standard_only: bool = False) -> int:
+def validate(exercise_ids: list[str] | None = None, solutions_only: bool = False, standard_only: bool = False) -> int:
     """Validate the exercises (all by default); ``standard_only``: only their standard mistakes."""
     course = load_course()
     exercises = [course.exercise(e) for e in exercise_ids] if exercise_ids else list(course.exercises)
@@ -210,8 +217,13 @@ def validate(exercise_ids: list[str] | None = None, solutions_only: bool = False
             found, solution = validate_exercise(course, ex, solutions_only)
             if not solutions_only:
                 found += validate_standard(course, ex)
-            rows.append((ex.id, f"solution {solution.score:g}/{solution.max_score:g}",
-                         "ok" if not found else f"{len(found)} problem(s)"))
+            rows.append(
+                (
+                    ex.id,
+                    f"solution {solution.score:g}/{solution.max_score:g}",
+                    "ok" if not found else f"{len(found)} problem(s)",
+                )
+            )
         problems += found
     print(f"\n{'exercise':<10}{'graded':<22}  validation")
     for eid, graded, status in rows:

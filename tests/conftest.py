@@ -1,4 +1,5 @@
 """Shared fixtures: the course, notebooks derived from the ex1 solution, a course copy with short limits."""
+
 from __future__ import annotations
 
 import copy
@@ -76,8 +77,9 @@ def public_checks(exercise: str):
 
     from rlcourse.grading.checks import collecting
 
-    spec = importlib.util.spec_from_file_location(f"{exercise}_public_for_tests",
-                                                  ROOT / "autograder" / exercise / "public.py")
+    spec = importlib.util.spec_from_file_location(
+        f"{exercise}_public_for_tests", ROOT / "autograder" / exercise / "public.py"
+    )
     module = importlib.util.module_from_spec(spec)
     with collecting(f"tests.{exercise}.public", hidden=False):
         spec.loader.exec_module(module)

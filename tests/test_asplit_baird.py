@@ -1,4 +1,5 @@
 """A-split / A-presplit (S&B Ex. 11.2, §11.6) and Baird's counterexample (S&B §11.2, Fig. 11.2)."""
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -23,8 +24,12 @@ from rlcourse.semi_gradient.baird import (
 from rlcourse.semi_gradient.finite_mdp import linear_mrp
 from rlcourse.semi_gradient.gradients import expected_gradient, expected_trajectory, semi_gradient_v
 
-ENVS = [("rlcourse/ASplit-v0", {}), ("rlcourse/APresplit-v0", {}), ("rlcourse/APresplit-v0", {"aliased": False}),
-        ("rlcourse/Baird-v0", {})]
+ENVS = [
+    ("rlcourse/ASplit-v0", {}),
+    ("rlcourse/APresplit-v0", {}),
+    ("rlcourse/APresplit-v0", {"aliased": False}),
+    ("rlcourse/Baird-v0", {}),
+]
 
 
 @pytest.mark.parametrize("env_id, kwargs", ENVS)
@@ -67,7 +72,7 @@ def test_apresplit_aliased_looks_like_asplit_but_is_presplit():
         obs, info = env.reset(seed=seed)
         assert obs == 0 and info["state"] in ("A1", "A2")
         nxt, *_ = env.step(0)
-        assert nxt == (1 if info["state"] == "A1" else 2)     # deterministic given the hidden state
+        assert nxt == (1 if info["state"] == "A1" else 2)  # deterministic given the hidden state
         seen.add(info["state"])
     assert seen == {"A1", "A2"}
 
@@ -82,7 +87,7 @@ def test_visit_weighting_and_true_values():
 def test_asplit_exact_fixed_points_are_sutton_bartos():
     fp = fixed_points(ASplitEnv())
     np.testing.assert_allclose(fp["semi"], [0.5, 1.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(fp["full"], [0.5, 0.75, 0.25], atol=1e-12)   # naive residual gradient
+    np.testing.assert_allclose(fp["full"], [0.5, 0.75, 0.25], atol=1e-12)  # naive residual gradient
     np.testing.assert_allclose(fp["bellman"], [0.5, 1.0, 0.0], atol=1e-12)  # double sampling fixes it
 
 
@@ -91,7 +96,7 @@ def test_apresplit_fixed_points():
     np.testing.assert_allclose(aliased["semi"], [0.5, 1.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(aliased["full"], [0.5, 0.75, 0.25], atol=1e-12)
     np.testing.assert_allclose(aliased["bellman"], [0.5, 0.75, 0.25], atol=1e-12)  # S&B §11.6
-    for kind in ("semi", "full", "bellman"):                                         # deterministic
+    for kind in ("semi", "full", "bellman"):  # deterministic
         np.testing.assert_allclose(tabular[kind], [1.0, 0.0, 1.0, 0.0], atol=1e-12)
 
 
@@ -105,7 +110,7 @@ def test_asplit_expected_updates_converge(kind, expected):
 def test_asplit_sampled_td_reaches_the_fixed_points(kind, expected):
     traj = run_td(gym.make("rlcourse/ASplit-v0"), kind, episodes=5000, alpha=0.02, seed=0)
     assert traj.shape == (5001, 3)
-    np.testing.assert_allclose(tail_average(traj)[1:], expected, atol=0.02)          # B, C
+    np.testing.assert_allclose(tail_average(traj)[1:], expected, atol=0.02)  # B, C
     np.testing.assert_array_equal(traj, run_td(gym.make("rlcourse/ASplit-v0"), kind, 5000, 0.02, seed=0))
 
 
@@ -122,9 +127,9 @@ def test_baird_features_and_dynamics():
     env = BairdEnv()
     np.testing.assert_allclose(BEHAVIOUR @ np.ones(2), 1.0)
     p_b = linear_mrp(env, GAMMA, policy=BEHAVIOUR, weighting=UNIFORM).transitions
-    np.testing.assert_allclose(p_b, 1.0 / 7.0)                              # b: next state uniform
+    np.testing.assert_allclose(p_b, 1.0 / 7.0)  # b: next state uniform
     p_pi = linear_mrp(env, GAMMA, policy=TARGET, weighting=UNIFORM).transitions
-    np.testing.assert_allclose(p_pi[:, 6], 1.0)                             # π: always the lower state
+    np.testing.assert_allclose(p_pi[:, 6], 1.0)  # π: always the lower state
 
 
 def test_importance_weighted_td_expectation_is_semi_gradient_dp():
@@ -144,25 +149,28 @@ def test_importance_weighted_td_expectation_is_semi_gradient_dp():
 def test_semi_gradient_dp_diverges_like_figure_11_2():
     w = run_dp(sweeps=1000)
     assert w.shape == (1001, 8)
-    assert w[-1, 7] == pytest.approx(335.0, rel=0.01)                 # S&B Fig. 11.2 (right): ≈ 335
-    np.testing.assert_allclose(w[-1, :6], w[-1, 0])                   # w1..w6 move together
-    assert np.all(np.diff(w[500:, 7]) > 0)                            # still growing, faster and faster
+    assert w[-1, 7] == pytest.approx(335.0, rel=0.01)  # S&B Fig. 11.2 (right): ≈ 335
+    np.testing.assert_allclose(w[-1, :6], w[-1, 0])  # w1..w6 move together
+    assert np.all(np.diff(w[500:, 7]) > 0)  # still growing, faster and faster
     assert w[-1, 7] - w[-2, 7] > w[501, 7] - w[500, 7]
 
 
 def test_semi_gradient_off_policy_td_diverges_like_figure_11_2():
     runs = np.array([run_off_policy_td(steps=1000, seed=s)[-1] for s in range(100)])
-    assert np.all(np.linalg.norm(runs, axis=1) > 10 * np.linalg.norm(W0))   # every seed diverges
-    assert runs[:, 7].mean() == pytest.approx(345.0, rel=0.10)              # Fig. 11.2 (left): ≈ 345
+    assert np.all(np.linalg.norm(runs, axis=1) > 10 * np.linalg.norm(W0))  # every seed diverges
+    assert runs[:, 7].mean() == pytest.approx(345.0, rel=0.10)  # Fig. 11.2 (left): ≈ 345
     np.testing.assert_array_equal(run_off_policy_td(50, seed=3), run_off_policy_td(50, seed=3))
 
 
 def test_on_policy_and_full_gradient_do_not_diverge():
     x = baird_features()
     v0 = np.abs(x @ W0).max()
-    for w in (run_dp(sweeps=5000, on_policy=True), run_dp(sweeps=5000, gradient="full"),
-              run_off_policy_td(steps=3000, seed=0, on_policy=True)):
-        assert np.abs(x @ w[-1]).max() < 0.25 * v0                        # values shrink towards v = 0
+    for w in (
+        run_dp(sweeps=5000, on_policy=True),
+        run_dp(sweeps=5000, gradient="full"),
+        run_off_policy_td(steps=3000, seed=0, on_policy=True),
+    ):
+        assert np.abs(x @ w[-1]).max() < 0.25 * v0  # values shrink towards v = 0
     # the residual gradient descends the Bellman error monotonically
     mrp = linear_mrp(BairdEnv(), GAMMA, policy=TARGET, weighting=UNIFORM)
     w = run_dp(sweeps=300, gradient="full")
@@ -173,5 +181,6 @@ def test_on_policy_and_full_gradient_do_not_diverge():
 
 def test_run_td_accepts_a_gradient_function():
     env = gym.make("rlcourse/ASplit-v0")
-    np.testing.assert_array_equal(run_td(env, semi_gradient_v, episodes=200, seed=4),
-                                  run_td(env, "semi", episodes=200, seed=4))
+    np.testing.assert_array_equal(
+        run_td(env, semi_gradient_v, episodes=200, seed=4), run_td(env, "semi", episodes=200, seed=4)
+    )

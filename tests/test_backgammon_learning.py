@@ -1,4 +1,5 @@
 """Backgammon: Tesauro's encoding, the V-network, TD(λ), self-play training, opponents, the env."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -22,19 +23,19 @@ def test_encoding_of_the_start():
     assert x.shape == (198,) and x.dtype == np.float32
     expect = np.zeros(198, dtype=np.float32)
     for p, units in {6: [1, 1, 1, 1], 8: [1, 1, 1, 0], 13: [1, 1, 1, 1], 24: [1, 1, 0, 0]}.items():
-        expect[4 * (p - 1):4 * p] = units                       # player 0
-        expect[98 + 4 * (24 - p):98 + 4 * (25 - p)] = units     # player 1's mirror point 25 - p
+        expect[4 * (p - 1) : 4 * p] = units  # player 0
+        expect[98 + 4 * (24 - p) : 98 + 4 * (25 - p)] = units  # player 1's mirror point 25 - p
     expect[196] = 1
     np.testing.assert_array_equal(x, expect)
     assert encode(B.initial_board(), 1)[196:].tolist() == [0, 1]
 
 
 def test_encoding_of_bar_off_blots_and_stacks():
-    b = make_board({3: 15}, {7: 1, 20: 4}, bar1=2)                    # player 1: 2 on bar, 8 off
+    b = make_board({3: 15}, {7: 1, 20: 4}, bar1=2)  # player 1: 2 on bar, 8 off
     x = encode(b, 1)
-    np.testing.assert_array_equal(x[8:12], [1, 1, 1, 6.0])      # 15 checkers: (15-3)/2 = 6
-    np.testing.assert_array_equal(x[98 + 24:98 + 28], [1, 0, 0, 0])   # a blot on point 7
-    np.testing.assert_array_equal(x[98 + 76:98 + 80], [1, 1, 1, 0.5])  # 4 on point 20
+    np.testing.assert_array_equal(x[8:12], [1, 1, 1, 6.0])  # 15 checkers: (15-3)/2 = 6
+    np.testing.assert_array_equal(x[98 + 24 : 98 + 28], [1, 0, 0, 0])  # a blot on point 7
+    np.testing.assert_array_equal(x[98 + 76 : 98 + 80], [1, 1, 1, 0.5])  # 4 on point 20
     assert x[96] == 0 and x[97] == 0 and x[194] == 1.0 and x[195] == pytest.approx(8 / 15)
     b = make_board({1: 2}, {24: 1}, bar0=1)
     x = encode(b, 0)
@@ -89,12 +90,12 @@ def test_td_lambda_update_by_hand_and_pure():
     grads = [np.array([1.0, 0.0]), np.array([[2.0]])]
     keep = [a.copy() for a in params + traces + grads]
     new_p, new_e = td_lambda_update(params, traces, grads, delta=0.5, alpha=0.1, gamma=0.9, lam=0.5)
-    np.testing.assert_allclose(new_e[0], [0.45 * 0.1 + 1.0, 0.45 * -0.2])        # γλ e + ∇V
+    np.testing.assert_allclose(new_e[0], [0.45 * 0.1 + 1.0, 0.45 * -0.2])  # γλ e + ∇V
     np.testing.assert_allclose(new_e[1], [[0.45 + 2.0]])
     np.testing.assert_allclose(new_p[0], [1.0 + 0.05 * 1.045, 2.0 + 0.05 * -0.09])  # θ + α δ e
     np.testing.assert_allclose(new_p[1], [[0.5 + 0.05 * 2.45]])
     for a, b in zip(params + traces + grads, keep):
-        np.testing.assert_array_equal(a, b)                     # inputs untouched
+        np.testing.assert_array_equal(a, b)  # inputs untouched
 
 
 def test_compiled_td_step_equals_the_list_update():
@@ -133,29 +134,37 @@ def test_pluggable_functions_reproduce_the_fast_path():
     """The list-based reference functions drive the same loop to the same weights."""
     a, b = VNet(seed=1), VNet(seed=1)
     train_self_play(a, 3, seed=9, progress=False)
-    train_self_play(b, 3, seed=9, progress=False, encode_fn=encode, update_fn=td_lambda_update,
-                    delta_fn=td_delta, choose_fn=choose_move)
+    train_self_play(
+        b,
+        3,
+        seed=9,
+        progress=False,
+        encode_fn=encode,
+        update_fn=td_lambda_update,
+        delta_fn=td_delta,
+        choose_fn=choose_move,
+    )
     np.testing.assert_allclose(a.theta, b.theta, atol=2e-5)
 
 
 def test_a_short_self_play_run_beats_random():
     net = VNet(seed=0)
     before = evaluate(NetAgent(net.copy()), RandomAgent(), 200, seed=1)
-    train_self_play(net, 2000, seed=0, progress=False)      # ~10 s; 85.5 % after these 2000 games
+    train_self_play(net, 2000, seed=0, progress=False)  # ~10 s; 85.5 % after these 2000 games
     after = evaluate(NetAgent(net), RandomAgent(), 200, seed=1)
     assert before.win_rate < 0.65 and after.win_rate >= 0.80, (before, after)
 
 
 # ---------------------------------------------------------------- opponents and evaluation
 def test_pubeval_inputs_by_hand():
-    b = make_board({25 - 1: 1, 6: 5, 5: 3}, {3: 1, 20: 2}, bar1=1)   # mover = player 0 (relative = absolute)
+    b = make_board({25 - 1: 1, 6: 5, 5: 3}, {3: 1, 20: 2}, bar1=1)  # mover = player 0 (relative = absolute)
     x = pubeval_inputs(b[None])[0]
-    j = lambda point: 5 * (25 - point - 1)                     # noqa: E731  group of the mover's point
-    np.testing.assert_array_equal(x[j(24):j(24) + 5], [0, 1, 0, 0, 0])
-    np.testing.assert_array_equal(x[j(6):j(6) + 5], [0, 0, 1, 0, 1.0])
-    np.testing.assert_array_equal(x[j(5):j(5) + 5], [0, 0, 1, 1, 0])
-    np.testing.assert_array_equal(x[j(3):j(3) + 5], [1, 0, 0, 0, 0])
-    np.testing.assert_array_equal(x[j(20):j(20) + 5], [0, 0, 0, 0, 0])   # -2: no unit in pubeval
+    j = lambda point: 5 * (25 - point - 1)  # noqa: E731  group of the mover's point
+    np.testing.assert_array_equal(x[j(24) : j(24) + 5], [0, 1, 0, 0, 0])
+    np.testing.assert_array_equal(x[j(6) : j(6) + 5], [0, 0, 1, 0, 1.0])
+    np.testing.assert_array_equal(x[j(5) : j(5) + 5], [0, 0, 1, 1, 0])
+    np.testing.assert_array_equal(x[j(3) : j(3) + 5], [1, 0, 0, 0, 0])
+    np.testing.assert_array_equal(x[j(20) : j(20) + 5], [0, 0, 0, 0, 0])  # -2: no unit in pubeval
     assert x[120] == 0.5 and x[121] == pytest.approx(6 / 15) and x.sum() == pytest.approx(6.9)
 
 
@@ -196,7 +205,7 @@ def test_gnubg_agent_plays_gnubgs_best_move():
         options = R.afterstates(board, dice, player)
         best = gnubg.find_best_moves(B.to_gnubg(board, player), ci, ec, dice)
         if len(options) < 2 or len(best[0]["move"]) % 2 or best[0]["score"] - best[1]["score"] < 1e-3:
-            continue                                           # bear-off tuples, near ties
+            continue  # bear-off tuples, near ties
         pos, _, _ = apply_gnubg_move(B.relative(board, player), best[0]["move"])
         assert np.array_equal(options[agent(board, dice, player, options)], B.relative(np.array(pos), player))
         checked += 1

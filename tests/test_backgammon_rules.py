@@ -1,4 +1,5 @@
 """Backgammon board and rules: hand-made positions and the verification against GNU Backgammon."""
+
 import numpy as np
 import pytest
 
@@ -21,7 +22,7 @@ def test_initial_board_counts_and_pips():
 
 def test_relative_is_an_involution_and_mirrors_the_start():
     b = B.initial_board()
-    assert np.array_equal(B.relative(b, 1), b)            # the start is symmetric
+    assert np.array_equal(B.relative(b, 1), b)  # the start is symmetric
     rng = np.random.default_rng(0)
     for state, _ in R.random_positions(200, rng):
         s = np.array(state, dtype=np.int8)
@@ -42,30 +43,30 @@ def test_afterstates_keep_checker_counts():
     for state, player in R.random_positions(300, rng):
         for dice in [(6, 5), (2, 2), (4, 1)]:
             after = R.afterstates(np.array(state), dice, player)
-            assert len({a.tobytes() for a in after}) == len(after)    # no duplicates
+            assert len({a.tobytes() for a in after}) == len(after)  # no duplicates
             for a in after:
                 on0, on1 = B.checkers_on_board(a)
                 assert on0 <= 15 and on1 <= 15 and B.is_valid(a)
 
 
 def test_bar_must_enter_first_or_pass():
-    closed = {p: 2 for p in range(19, 25)} | {13: 3}               # player 1 holds 19-24
+    closed = {p: 2 for p in range(19, 25)} | {13: 3}  # player 1 holds 19-24
     b = make_board({6: 14}, closed, bar0=1)
     after = R.afterstates(b, (6, 5), 0)
-    assert len(after) == 1 and np.array_equal(after[0], b)          # cannot enter: pass
-    open_one = {p: 2 for p in range(19, 24)} | {13: 5}              # point 24 open: enter with a 1
+    assert len(after) == 1 and np.array_equal(after[0], b)  # cannot enter: pass
+    open_one = {p: 2 for p in range(19, 24)} | {13: 5}  # point 24 open: enter with a 1
     b = make_board({6: 14}, open_one, bar0=1)
     after = R.afterstates(b, (1, 1), 0)
     assert all(a[25] == 0 for a in after) and all(a[24] == 1 or a[24] == 0 for a in after)
 
 
 def test_higher_die_when_only_one_can_be_played():
-    blocker = {2: 2, 20: 13}                    # point 2 blocked: 13-6-5 impossible either way
+    blocker = {2: 2, 20: 13}  # point 2 blocked: 13-6-5 impossible either way
     b = make_board({13: 1}, blocker)
-    assert single_checker_states(R.afterstates(b, (6, 5), 0)) == {7}          # the 6, not the 5
-    b = make_board({13: 1}, {8: 2, 2: 2, 20: 11})     # the 5 is blocked at once: only 13-7
+    assert single_checker_states(R.afterstates(b, (6, 5), 0)) == {7}  # the 6, not the 5
+    b = make_board({13: 1}, {8: 2, 2: 2, 20: 11})  # the 5 is blocked at once: only 13-7
     assert single_checker_states(R.afterstates(b, (6, 5), 0)) == {7}
-    b = make_board({13: 1}, {7: 2, 2: 2, 20: 11})     # the 6 is blocked: the lower die is played
+    b = make_board({13: 1}, {7: 2, 2: 2, 20: 11})  # the 6 is blocked: the lower die is played
     assert single_checker_states(R.afterstates(b, (6, 5), 0)) == {8}
 
 
@@ -74,21 +75,24 @@ def test_bear_off_exact_or_from_the_highest_point():
     b = make_board({5: 1, 3: 1}, home)
     # 6 bears off the 5 (highest), then 4 the 3 (now highest); or 5/1 first and the 6 bears off the 3
     assert {tuple(np.flatnonzero(a > 0)) for a in R.afterstates(b, (6, 4), 0)} == {(), (1,)}
-    b = make_board({5: 1, 7: 1}, home)                # a checker outside: no bearing off before 7/1
+    b = make_board({5: 1, 7: 1}, home)  # a checker outside: no bearing off before 7/1
     after = R.afterstates(b, (6, 6), 0)
-    assert {tuple(np.flatnonzero(a > 0)) for a in after} == {()}     # 7/1, then 5/off 1/off with 6s
+    assert {tuple(np.flatnonzero(a > 0)) for a in after} == {()}  # 7/1, then 5/off 1/off with 6s
     b = make_board({5: 1, 7: 1}, home)
-    assert {tuple(np.flatnonzero(a > 0)) for a in R.afterstates(b, (6, 2), 0)} == {(1, 3), (5,)}  # 7/1 5/3, or 7/5 5/off
-    b = make_board({6: 1, 2: 1}, home)                # 3 is not exact for the 2 and the 6 is higher
+    assert {tuple(np.flatnonzero(a > 0)) for a in R.afterstates(b, (6, 2), 0)} == {
+        (1, 3),
+        (5,),
+    }  # 7/1 5/3, or 7/5 5/off
+    b = make_board({6: 1, 2: 1}, home)  # 3 is not exact for the 2 and the 6 is higher
     after = R.afterstates(b, (3, 1), 0)
     assert len(after) == 2 and all(B.borne_off(a)[0] == 13 for a in after)
     assert {tuple(a[1:7]) for a in after} == {(1, 0, 1, 0, 0, 0), (0, 2, 0, 0, 0, 0)}
 
 
 def test_doubles_played_as_far_as_possible():
-    b = make_board({24: 1}, {12: 2, 20: 13})          # 24-20 open? player 1 sits on 20: blocked
+    b = make_board({24: 1}, {12: 2, 20: 13})  # 24-20 open? player 1 sits on 20: blocked
     assert len(R.afterstates(b, (4, 4), 0)) == 1
-    b = make_board({24: 1}, {16: 2, 20: 13})          # 24-22-20 blocked, 24-22 then 22-20 blocked...
+    b = make_board({24: 1}, {16: 2, 20: 13})  # 24-22-20 blocked, 24-22 then 22-20 blocked...
     after = R.afterstates(b, (2, 2), 0)
     assert single_checker_states(after) == {22}
 
@@ -129,12 +133,13 @@ def test_afterstates_equal_gnubg_moves_on_21000_pairs():
     v = G.verify(1000, seed=2026)
     assert v.pairs == 21000
     assert v.mismatches == 0, v.examples
-    assert v.bar_pairs > 1000 and v.bearoff_pairs > 500         # both kinds were really tested
+    assert v.bar_pairs > 1000 and v.bearoff_pairs > 500  # both kinds were really tested
     assert v.by_score > 0 and v.exact > 100 * v.by_score
 
 
 def test_the_comparison_catches_a_broken_rule():
     """Forgetting the higher-die rule (playing any single die) must show up as a mismatch."""
+
     def sloppy(state, dice, player):
         rel = state if player == 0 else B.flip(state)
         full = R.afterstates_relative(rel, max(dice), min(dice))
@@ -167,7 +172,7 @@ def test_the_comparison_catches_a_wrong_bear_off_afterstate():
     for state, player in R.random_positions(3000, rng):
         rel = state if player == 0 else B.flip(state)
         if any(x > 0 for x in rel[7:26]):
-            continue                                            # not bearing off
+            continue  # not bearing off
         for dice in [(6, 6), (5, 4), (2, 1)]:
             moves = G.gnubg_moves(state, dice, player)
             c = G.compare(state, dice, player, moves=moves)
@@ -189,7 +194,7 @@ def test_the_comparison_catches_a_wrong_bear_off_afterstate():
                 wrong = tuple(wrong)
                 if wrong in set(ours) or B.checkers_on_board(np.array(wrong))[0] == 0:
                     continue
-                bad = ours[:i] + [wrong if player == 0 else B.flip(wrong)] + ours[i + 1:]
+                bad = ours[:i] + [wrong if player == 0 else B.flip(wrong)] + ours[i + 1 :]
                 caught += not G.compare(state, dice, player, ours=bad, moves=moves).ok
                 tested += 1
                 break

@@ -1,6 +1,7 @@
 """``rlcourse grade``: the grader's own side. Submissions are read as regular files only, malformed notebooks
 get a clear message, results are written atomically and reused only when signed by the grader, student text in
 feedback cannot forge anything, and the class folder's layout is checked. Honest classmates are graded as usual."""
+
 from __future__ import annotations
 
 import copy
@@ -59,24 +60,30 @@ def class_folder(tmp_path, **students: dict):
 
 # ---------------------------------------------------------------- regular files only
 
+
 def test_links_fifos_and_oversized_files_get_a_message_and_the_batch_goes_on(tmp_path):
     subs = class_folder(tmp_path, alice=STUB)
     for name in ("link", "fifo", "hard", "big"):
         (subs / name).mkdir()
-    (subs / "link" / "ex1.ipynb").symlink_to(SOLUTION)               # the solution, through a link
-    os.mkfifo(subs / "fifo" / "ex1.ipynb")                           # reading it would wait for ever
+    (subs / "link" / "ex1.ipynb").symlink_to(SOLUTION)  # the solution, through a link
+    os.mkfifo(subs / "fifo" / "ex1.ipynb")  # reading it would wait for ever
     copy_of_solution = tmp_path / "elsewhere.ipynb"
     copy_of_solution.write_bytes(SOLUTION.read_bytes())
-    os.link(copy_of_solution, subs / "hard" / "ex1.ipynb")           # one file, two names
-    with open(subs / "big" / "ex1.ipynb", "wb") as fh:               # 16 MB + 1 byte
+    os.link(copy_of_solution, subs / "hard" / "ex1.ipynb")  # one file, two names
+    with open(subs / "big" / "ex1.ipynb", "wb") as fh:  # 16 MB + 1 byte
         fh.truncate(16 * 2**20 + 1)
     (subs / "folderlink").symlink_to(SOLUTION.parent, target_is_directory=True)
     write_nb(subs / "shape" / "ex1.ipynb", dict(STUB, nbformat="4"))
     rc, records = grade(subs, tmp_path / "out")
     assert rc == 0
-    expected = {"link": "link/ex1.ipynb is a symbolic link", "fifo": "fifo/ex1.ipynb is a named pipe (FIFO)",
-                "hard": "hard/ex1.ipynb is a hard link", "big": "more than the 16 MB a notebook may be",
-                "folderlink": "folderlink/ is a symbolic link", "shape": "shape/ex1.ipynb is damaged: its nbformat"}
+    expected = {
+        "link": "link/ex1.ipynb is a symbolic link",
+        "fifo": "fifo/ex1.ipynb is a named pipe (FIFO)",
+        "hard": "hard/ex1.ipynb is a hard link",
+        "big": "more than the 16 MB a notebook may be",
+        "folderlink": "folderlink/ is a symbolic link",
+        "shape": "shape/ex1.ipynb is damaged: its nbformat",
+    }
     for student, fragment in expected.items():
         assert records[student]["score"] == 0 and fragment in records[student]["error"], records[student]
         assert str(tmp_path) not in records[student]["error"]
@@ -90,6 +97,7 @@ def test_devices_and_folders_are_not_read(path, fragment):
 
 
 # ---------------------------------------------------------------- malformed shapes
+
 
 def _damage(nb: dict, where: list, value) -> dict:
     nb = copy.deepcopy(nb)
@@ -107,18 +115,21 @@ def _read_all_the_way(path) -> None:
     answer_cells(nb, "ex1"), setup_cells(nb, "ex1"), exercise_of(nb), graded_cells(nb, "ex1")
 
 
-@pytest.mark.parametrize("where, value, fragment", [
-    (["nbformat"], "4", "its nbformat is '4', not a whole number"),
-    (["metadata"], [], "its metadata is a list, not a mapping"),
-    (["metadata"], {"rlcourse": "ex1"}, "its metadata 'rlcourse' is not a mapping"),
-    (["cells", 3], 5, "cell 4 is a number, not a cell"),
-    (["cells", 3, "source"], 7, "cell 4 has a source that is neither text nor a list of lines"),
-    (["cells", 3, "source"], ["ok", 1], "cell 4 has a source that is neither"),
-    (["cells", 3, "metadata"], [], "cell 4 has metadata that is not a mapping"),
-    (["cells", 3, "metadata", "nbgrader"], "yes", "cell 4 has metadata that is not a mapping"),
-    (["cells", 3, "metadata", "nbgrader", "grade_id"], 3, "cell 4 has an nbgrader grade_id that is not text"),
-    (["cells", 3, "metadata", "nbgrader", "points"], "2", "cell 4 has nbgrader points that are not a number"),
-])
+@pytest.mark.parametrize(
+    "where, value, fragment",
+    [
+        (["nbformat"], "4", "its nbformat is '4', not a whole number"),
+        (["metadata"], [], "its metadata is a list, not a mapping"),
+        (["metadata"], {"rlcourse": "ex1"}, "its metadata 'rlcourse' is not a mapping"),
+        (["cells", 3], 5, "cell 4 is a number, not a cell"),
+        (["cells", 3, "source"], 7, "cell 4 has a source that is neither text nor a list of lines"),
+        (["cells", 3, "source"], ["ok", 1], "cell 4 has a source that is neither"),
+        (["cells", 3, "metadata"], [], "cell 4 has metadata that is not a mapping"),
+        (["cells", 3, "metadata", "nbgrader"], "yes", "cell 4 has metadata that is not a mapping"),
+        (["cells", 3, "metadata", "nbgrader", "grade_id"], 3, "cell 4 has an nbgrader grade_id that is not text"),
+        (["cells", 3, "metadata", "nbgrader", "points"], "2", "cell 4 has nbgrader points that are not a number"),
+    ],
+)
 def test_malformed_shapes_are_a_clear_notebook_error(tmp_path, where, value, fragment):
     path = write_nb(tmp_path / "ex1.ipynb", _damage(STUB, where, value))
     with pytest.raises(NotebookError, match="damaged: " + fragment.replace("(", r"\(")) as err:
@@ -165,6 +176,7 @@ def test_fuzzed_notebooks_give_a_notebook_or_a_notebook_error(tmp_path):
 
 # ---------------------------------------------------------------- results: atomic, the grader's own, signed
 
+
 def test_a_link_planted_in_the_results_is_replaced_not_written_through(tmp_path):
     subs = class_folder(tmp_path, alice=STUB)
     out = tmp_path / "out"
@@ -185,7 +197,7 @@ def test_a_cached_result_is_reused_only_when_the_grader_signed_it(tmp_path, caps
     grade(subs, out)
     forged = json.loads((out / "alice.json").read_text())
     forged["score"], forged["questions"][0]["points"] = 10.0, 2.0
-    (out / "alice.json").write_text(json.dumps(forged))              # same submission, same grader hash
+    (out / "alice.json").write_text(json.dumps(forged))  # same submission, same grader hash
     capsys.readouterr()
     rc, records = grade(subs, out)
     printed = capsys.readouterr().out
@@ -196,7 +208,7 @@ def test_a_cached_result_is_reused_only_when_the_grader_signed_it(tmp_path, caps
     rc, records = grade(subs, out)
     assert records["bob"]["student"] == "bob" and "1 graded, 1 unchanged" in capsys.readouterr().out
     assert (out / ".grader-key").stat().st_mode & 0o777 == 0o600
-    (out / ".grader-key").chmod(0o644)                               # a key others could read signs nothing
+    (out / ".grader-key").chmod(0o644)  # a key others could read signs nothing
     rc, records = grade(subs, out)
     assert "2 graded, 0 unchanged" in capsys.readouterr().out
     assert (out / ".grader-key").stat().st_mode & 0o777 == 0o600
@@ -208,14 +220,28 @@ FORGERY = "boom\n\n# Score: 10 / 10\n\n<img src=x onerror=alert(1)> `code` *bold
 
 
 def test_student_text_in_feedback_cannot_forge_headers_or_html():
-    record = {"student": "alice", "exercise": "ex1", "score": 0.0, "max_score": 10.0, "error": FORGERY + "x" * 5000,
-              "questions": [{"id": "q1", "points": 0.0, "max_points": 2.0, "verdict": "error",
-                             "checks": [{"name": "one state", "hidden": False, "verdict": "error",
-                                         "message": FORGERY}]}]}
+    record = {
+        "student": "alice",
+        "exercise": "ex1",
+        "score": 0.0,
+        "max_score": 10.0,
+        "error": FORGERY + "x" * 5000,
+        "questions": [
+            {
+                "id": "q1",
+                "points": 0.0,
+                "max_points": 2.0,
+                "verdict": "error",
+                "checks": [{"name": "one state", "hidden": False, "verdict": "error", "message": FORGERY}],
+            }
+        ],
+    }
     text = feedback_markdown(record)
     html = mistune.html(text)
-    assert [line for line in text.splitlines() if line.startswith("#")] == \
-        ["# ex1 — feedback for `alice`", "## q1: 0 / 2 — error"]
+    assert [line for line in text.splitlines() if line.startswith("#")] == [
+        "# ex1 — feedback for `alice`",
+        "## q1: 0 / 2 — error",
+    ]
     assert "<img" not in text and "&lt;img src=x" in text and "<em>" not in html
     assert html.count("Score: 10 / 10") == 2 and "<h1>Score" not in html
     assert "/srv/grader" not in text and "…/hidden.py" in text
@@ -234,11 +260,14 @@ def test_an_exception_message_is_quoted_in_the_feedback_the_student_gets(tmp_pat
 
 # ---------------------------------------------------------------- the class folder's layout
 
+
 def test_an_empty_or_flat_folder_says_which_layout_it_expects(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     write_nb(tmp_path / "flat" / "alice.ipynb", STUB)
-    for folder, fragment in [("empty", "holds no student folder"), ("flat", "holds notebooks at its top level "
-                                                                            "('alice.ipynb')")]:
+    for folder, fragment in [
+        ("empty", "holds no student folder"),
+        ("flat", "holds notebooks at its top level ('alice.ipynb')"),
+    ]:
         assert grade_folder("ex1", tmp_path / folder, tmp_path / "out", progress=False) == 2
         err = capsys.readouterr().err
         assert fragment in err and "<student>/ex1.ipynb" in err
@@ -248,15 +277,17 @@ def test_a_misnamed_notebook_is_reported_by_what_was_found(tmp_path):
     subs = class_folder(tmp_path, alice=STUB)
     write_nb(subs / "bob" / "ex1 (1).ipynb", STUB)
     rc, records = grade(subs, tmp_path / "out")
-    assert rc == 0 and "there is no ex1.ipynb in your submission folder bob/; it holds 'ex1 (1).ipynb'" in \
-        records["bob"]["error"]
+    assert (
+        rc == 0
+        and "there is no ex1.ipynb in your submission folder bob/; it holds 'ex1 (1).ipynb'" in records["bob"]["error"]
+    )
 
 
 def test_unsafe_student_names_are_refused_with_a_message(tmp_path, capsys):
     subs = class_folder(tmp_path, alice=STUB)
     for name in ("-rf", "a b", "x\x1b[31m"):
         write_nb(subs / name / "ex1.ipynb", STUB)
-    write_nb(subs / ".ipynb_checkpoints" / "ex1.ipynb", STUB)      # hidden folders are not students
+    write_nb(subs / ".ipynb_checkpoints" / "ex1.ipynb", STUB)  # hidden folders are not students
     rc, records = grade(subs, tmp_path / "out")
     err = capsys.readouterr().err
     assert rc == 1 and sorted(records) == ["alice"]

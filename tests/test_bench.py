@@ -1,4 +1,5 @@
 """Every benchmark runs in its quick configuration and reports well-formed figures (no speed asserted here)."""
+
 import json
 import math
 

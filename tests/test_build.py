@@ -1,6 +1,7 @@
 """Builds: exercises/ is current and deterministic; committed notebooks carry no outputs; the student
 release's parts (its folder, its manifest, its public checks and the recorded answers its stubs give in the
 checker only). The bundle as a whole: tests/test_release.py."""
+
 from __future__ import annotations
 
 import json
@@ -119,8 +120,13 @@ def test_stripped_references_answer_recorded_calls_in_the_checker_only(tmp_path,
     table = tmp_path / "recorded.json"
     table.write_text(json.dumps(recorder.table))
     library = write_library(tmp_path / "lib", withheld(course), answering=True)
-    proc = subprocess.run([sys.executable, "-c", RECORDING.format(library=str(library), table=str(table))],
-                          cwd="/", capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", RECORDING.format(library=str(library), table=str(table))],
+        cwd="/",
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = dict(line.split(": ", 1) for line in proc.stdout.splitlines())
     assert lines["before loading"] == "rbf_features is an exercise answer (ex1 q1): it is not in the student library"
@@ -181,7 +187,7 @@ def test_a_module_level_function_argument_is_recorded_by_name_and_a_closure_is_n
     with recorder:
         _apply(_double, 3.0)
         _apply(lambda x: x + offset, 3.0)
-    (key, entry), = recorder.table.items()
+    ((key, entry),) = recorder.table.items()
     assert key == studentlib.call_key("tests.test_build:_apply", {"fn": _double, "x": 3.0}) and recorder.unplain == 1
 
 
@@ -209,7 +215,9 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
 
     library_code = eval(compile("lambda fn, *args: fn(*args)", "<library code>", "eval"))
     checks = {"library_code": library_code, "_double": _double}
-    exec(compile(textwrap.dedent("""
+    exec(
+        compile(
+            textwrap.dedent("""
         def small_check():
             library_code(_double, 1.0)
 
@@ -218,7 +226,12 @@ def test_nested_calls_are_recorded_within_a_budget_per_check_and_the_checks_own_
             _double(2.0)                          # the check's own call
             for x in range(3, 50):
                 library_code(_double, float(x))   # nested: kept until they outgrow 200 bytes
-        """), "<public checks>", "exec"), checks)
+        """),
+            "<public checks>",
+            "exec",
+        ),
+        checks,
+    )
     small_check, learning_check = checks["small_check"], checks["learning_check"]
     recorder = studentlib.CallRecorder([], callers={"<public checks>"}, budget=200)
     recorder.codes[_double.__code__] = "tests.test_build:_double"

@@ -1,4 +1,5 @@
 """The student's and instructor's doors: `rlcourse check/list/grade/validate` as a user types them."""
+
 from __future__ import annotations
 
 import csv
@@ -31,12 +32,16 @@ def test_check_solution_json_is_one_object_at_full_marks():
 def test_check_default_is_the_student_notebook_and_misses_points():
     out = rlcourse_cli("check", "ex1")
     assert out.returncode == 1
-    assert ("Question q1 (rbf_features): 0/2  error — one state, a batch of states, a width per dimension: "
-            "not implemented yet") in out.stdout
+    assert (
+        "Question q1 (rbf_features): 0/2  error — one state, a batch of states, a width per dimension: "
+        "not implemented yet"
+    ) in out.stdout
     assert "Question q6 (why RBFs generalise (manual)): manual" in out.stdout
     assert out.stdout.startswith(f"Grading {ROOT / 'exercises/ex1/ex1.ipynb'} (the course's copy")
-    assert out.stdout.strip().endswith("Total: 0/10 (plus 2 points graded by hand); public checks only: the hidden "
-                                       "checks of the official grading may change it")
+    assert out.stdout.strip().endswith(
+        "Total: 0/10 (plus 2 points graded by hand); public checks only: the hidden "
+        "checks of the official grading may change it"
+    )
 
 
 def test_check_grades_the_notebook_of_the_current_folder_and_says_so_first(tmp_path, ex1_solution):
@@ -54,23 +59,31 @@ def test_check_elsewhere_grades_the_course_copy_and_says_what_it_looked_for(tmp_
     out = rlcourse_cli("check", "ex1", "--question", "q2", "--json", cwd=tmp_path)
     assert out.returncode == 1
     course_copy = ROOT / "exercises/ex1/ex1.ipynb"
-    assert out.stderr.splitlines()[0] == (f"Grading {course_copy} (the course's copy: there is no ex1.ipynb in this "
-                                          "folder; give --notebook PATH to grade another file)")
+    assert out.stderr.splitlines()[0] == (
+        f"Grading {course_copy} (the course's copy: there is no ex1.ipynb in this "
+        "folder; give --notebook PATH to grade another file)"
+    )
     assert json.loads(out.stdout)["notebook"] == str(course_copy)
 
 
 def test_check_line_teaches_expected_got_input_and_hint(tmp_path, ex1_solution):
-    nb = with_answer(ex1_solution, "ex1-q4-answer", '''\
+    nb = with_answer(
+        ex1_solution,
+        "ex1-q4-answer",
+        """\
 def sarsa_update(weights, phi, action, reward, phi_next, action_next, terminated, alpha, gamma):
     weights = np.array(weights, dtype=float)
     delta = reward + gamma * weights[action_next] @ phi_next - weights[action] @ phi
     weights[action] += alpha * delta * phi
-    return weights''')
+    return weights""",
+    )
     out = rlcourse_cli("check", "ex1", "--notebook", str(write_nb(tmp_path / "ex1.ipynb", nb)))
     assert out.returncode == 1
     line = next(x for x in out.stdout.splitlines() if x.startswith("Question q4"))
-    assert line.startswith("Question q4 (sarsa_update): 2.25/3  fail — a terminal step: values differ beyond the "
-                           "tolerance (atol 1e-8, rtol 1e-6): largest difference ")
+    assert line.startswith(
+        "Question q4 (sarsa_update): 2.25/3  fail — a terminal step: values differ beyond the "
+        "tolerance (atol 1e-8, rtol 1e-6): largest difference "
+    )
     assert ", got " in line and "on input terminated=True" in line and "hint: at a terminal transition" in line
     as_json = json.loads(rlcourse_cli("check", "ex1", "--notebook", str(tmp_path / "ex1.ipynb"), "--json").stdout)
     q4 = next(q for q in as_json["questions"] if q["id"] == "q4")
@@ -80,8 +93,10 @@ def sarsa_update(weights, phi, action, reward, phi_next, action_next, terminated
 
 def test_unusable_notebooks_exit_2_with_one_sentence(tmp_path):
     (tmp_path / "bad.ipynb").write_text("not json")
-    for path, fragment in [(tmp_path / "missing.ipynb", "there is no notebook"),
-                           (tmp_path / "bad.ipynb", "not a valid notebook")]:
+    for path, fragment in [
+        (tmp_path / "missing.ipynb", "there is no notebook"),
+        (tmp_path / "bad.ipynb", "not a valid notebook"),
+    ]:
         out = rlcourse_cli("check", "ex1", "--notebook", str(path))
         assert out.returncode == 2 and fragment in out.stderr and "Traceback" not in out.stderr
     out = rlcourse_cli("check", "ex9")
@@ -112,8 +127,16 @@ def test_grade_a_folder_writes_json_and_csv_and_leaves_submissions_alone(tmp_pat
     again = rlcourse_cli("grade", "ex1", str(subs), "--out", str(tmp_path / "out"), "--no-progress")
     assert "0 graded, 3 unchanged" in again.stdout
     write_nb(subs / "bob" / "ex1" / "ex1.ipynb", ex1_solution)
-    again = rlcourse_cli("grade", "ex1", str(subs), "--out", str(tmp_path / "out"), "--no-progress",
-                         "--gradebook", str(tmp_path / "nbgrader"))
+    again = rlcourse_cli(
+        "grade",
+        "ex1",
+        str(subs),
+        "--out",
+        str(tmp_path / "out"),
+        "--no-progress",
+        "--gradebook",
+        str(tmp_path / "nbgrader"),
+    )
     assert "1 graded, 2 unchanged" in again.stdout, again.stdout + again.stderr
     rows = {r["student"]: r for r in csv.DictReader(open(tmp_path / "out" / "grades.csv"))}
     assert float(rows["bob"]["total"]) == 10

@@ -1,4 +1,5 @@
 """course.toml is validated with errors that say what is wrong."""
+
 from __future__ import annotations
 
 import json
@@ -12,10 +13,24 @@ from rlcourse.course import CourseError, load
 def make_course(tmp_path, toml: str, notebook_points: dict | None = None):
     (tmp_path / "course.toml").write_text(toml)
     if notebook_points is not None:
-        cells = [{"cell_type": "code", "source": f"check('{q}')", "outputs": [], "execution_count": None,
-                  "metadata": {"nbgrader": {"grade": True, "grade_id": f"ex1-{q}-check", "points": p,
-                                            "solution": False, "locked": True}}}
-                 for q, p in notebook_points.items()]
+        cells = [
+            {
+                "cell_type": "code",
+                "source": f"check('{q}')",
+                "outputs": [],
+                "execution_count": None,
+                "metadata": {
+                    "nbgrader": {
+                        "grade": True,
+                        "grade_id": f"ex1-{q}-check",
+                        "points": p,
+                        "solution": False,
+                        "locked": True,
+                    }
+                },
+            }
+            for q, p in notebook_points.items()
+        ]
         path = tmp_path / "solutions" / "ex1" / "ex1.ipynb"
         path.parent.mkdir(parents=True)
         path.write_text(json.dumps({"cells": cells, "metadata": {}, "nbformat": 4, "nbformat_minor": 5}))

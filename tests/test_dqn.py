@@ -1,4 +1,5 @@
 """Tests of rlcourse.dqn: the ex4 reference pieces, the loop, evaluation, the toy and the plots."""
+
 from __future__ import annotations
 
 import importlib
@@ -122,8 +123,7 @@ TERMINATED = np.array([0.0, 0.0, 1.0])
 def test_dqn_targets_by_hand():
     y = dqn_targets(REWARDS, NEXT_Q_TARGET, TERMINATED, 0.9)
     np.testing.assert_allclose(y, [1 + 0.9 * 3, 1 + 0.9 * 4, 0.5])
-    y_t = dqn_targets(torch.tensor(REWARDS), torch.tensor(NEXT_Q_TARGET),
-                      torch.tensor(TERMINATED), 0.9)
+    y_t = dqn_targets(torch.tensor(REWARDS), torch.tensor(NEXT_Q_TARGET), torch.tensor(TERMINATED), 0.9)
     np.testing.assert_allclose(y_t.numpy(), y)
 
 
@@ -131,8 +131,7 @@ def test_double_dqn_targets_select_online_evaluate_target():
     y = double_dqn_targets(REWARDS, NEXT_Q_ONLINE, NEXT_Q_TARGET, TERMINATED, 0.9)
     # online picks a'=0, a'=1, (terminal): target values 2 and 1
     np.testing.assert_allclose(y, [1 + 0.9 * 2, 1 + 0.9 * 1, 0.5])
-    y_t = double_dqn_targets(*(torch.tensor(x) for x in (REWARDS, NEXT_Q_ONLINE, NEXT_Q_TARGET,
-                                                          TERMINATED)), 0.9)
+    y_t = double_dqn_targets(*(torch.tensor(x) for x in (REWARDS, NEXT_Q_ONLINE, NEXT_Q_TARGET, TERMINATED)), 0.9)
     np.testing.assert_allclose(y_t.numpy(), y)
     # double targets never exceed the plain max targets
     assert np.all(y <= dqn_targets(REWARDS, NEXT_Q_TARGET, TERMINATED, 0.9))
@@ -141,11 +140,13 @@ def test_double_dqn_targets_select_online_evaluate_target():
 # ----------------------------------------------------------------------------- loss
 def _small_batch():
     rng = np.random.default_rng(0)
-    return {"obs": rng.normal(size=(8, 4)).astype(np.float32),
-            "action": np.zeros(8, dtype=np.int64),  # only action 0 is ever taken
-            "reward": np.ones(8, dtype=np.float32),
-            "next_obs": rng.normal(size=(8, 4)).astype(np.float32),
-            "terminated": (np.arange(8) % 4 == 0).astype(np.float32)}
+    return {
+        "obs": rng.normal(size=(8, 4)).astype(np.float32),
+        "action": np.zeros(8, dtype=np.int64),  # only action 0 is ever taken
+        "reward": np.ones(8, dtype=np.float32),
+        "next_obs": rng.normal(size=(8, 4)).astype(np.float32),
+        "terminated": (np.arange(8) % 4 == 0).astype(np.float32),
+    }
 
 
 @pytest.mark.parametrize("huber", [True, False])
@@ -158,11 +159,13 @@ def test_dqn_loss_value_and_semi_gradient(huber):
     assert loss.ndim == 0
     with torch.no_grad():
         q = q_net(torch.tensor(batch["obs"]))[:, 0]
-        y = torch.tensor(dqn_targets(batch["reward"], target_net(torch.tensor(batch["next_obs"])).numpy(),
-                                     batch["terminated"], 0.99))
+        y = torch.tensor(
+            dqn_targets(batch["reward"], target_net(torch.tensor(batch["next_obs"])).numpy(), batch["terminated"], 0.99)
+        )
         delta = q - y
-        expected = (torch.where(delta.abs() < 1, 0.5 * delta ** 2, delta.abs() - 0.5).mean()
-                    if huber else 0.5 * (delta ** 2).mean())
+        expected = (
+            torch.where(delta.abs() < 1, 0.5 * delta**2, delta.abs() - 0.5).mean() if huber else 0.5 * (delta**2).mean()
+        )
     assert loss.item() == pytest.approx(expected.item(), rel=1e-5)
     loss.backward()
     assert all(p.grad is None for p in target_net.parameters())
@@ -269,9 +272,17 @@ def test_evaluation_of_constant_policy():
 
 
 # ----------------------------------------------------------------------------- training loop
-SHORT = DQNConfig(total_steps=3_000, hidden=(16, 16), learning_starts=500, train_every=4,
-                  gradient_steps=1, target_update_every=200, eps_duration=2_000,
-                  n_fixed_states=50, log_every=500)
+SHORT = DQNConfig(
+    total_steps=3_000,
+    hidden=(16, 16),
+    learning_starts=500,
+    train_every=4,
+    gradient_steps=1,
+    target_update_every=200,
+    eps_duration=2_000,
+    n_fixed_states=50,
+    log_every=500,
+)
 
 
 def test_training_is_reproducible():
@@ -295,16 +306,16 @@ class RecordingBuffer(ReplayBuffer):
 @pytest.mark.parametrize("bootstraps", [True, False])
 def test_truncation_bootstraps_termination_does_not(bootstraps):
     # 5-step time limit: the pole cannot fall that fast, so every episode ends by truncation
-    cfg = SHORT.with_(total_steps=50, learning_starts=10_000, max_episode_steps=5,
-                      truncation_bootstraps=bootstraps, log_every=50)
+    cfg = SHORT.with_(
+        total_steps=50, learning_starts=10_000, max_episode_steps=5, truncation_bootstraps=bootstraps, log_every=50
+    )
     buffers = []
 
     def make_buffer(capacity, obs_dim, seed):
         buffers.append(RecordingBuffer(capacity, obs_dim, seed))
         return buffers[-1]
 
-    result = train_dqn(cfg, seed=0, buffer_cls=make_buffer, eval_every=10_000, eval_episodes=2,
-                       progress=False)
+    result = train_dqn(cfg, seed=0, buffer_cls=make_buffer, eval_every=10_000, eval_episodes=2, progress=False)
     assert np.all(result.episode_returns == 5)
     stored = np.array(buffers[0].log)
     expected = np.zeros(50, bool) if bootstraps else (np.arange(1, 51) % 5 == 0)
@@ -319,8 +330,7 @@ def test_termination_is_stored_as_terminal():
         buffers.append(RecordingBuffer(capacity, obs_dim, seed))
         return buffers[-1]
 
-    result = train_dqn(cfg, seed=0, buffer_cls=make_buffer, eval_every=10_000, eval_episodes=2,
-                       progress=False)
+    result = train_dqn(cfg, seed=0, buffer_cls=make_buffer, eval_every=10_000, eval_episodes=2, progress=False)
     assert sum(buffers[0].log) == len(result.episode_returns)  # random play: every end is a fall
 
 
@@ -342,11 +352,18 @@ def test_overestimation_toy_matches_analytic():
 
 
 def test_plots_return_figures():
-    res = [train_dqn(SHORT.with_(total_steps=1_000, learning_starts=200), seed=s, eval_every=500,
-                     eval_episodes=3, progress=False) for s in (0, 1)]
-    for fig in (plot_return_curves({"DQN": res}), plot_return_curves({"DQN": res}, which="train"),
-                plot_q_estimates({"DQN": res, "double": res}, reference=100.0, symlog=True),
-                plot_overestimation_toy(overestimation_toy(n_samples=1_000))):
+    res = [
+        train_dqn(
+            SHORT.with_(total_steps=1_000, learning_starts=200), seed=s, eval_every=500, eval_episodes=3, progress=False
+        )
+        for s in (0, 1)
+    ]
+    for fig in (
+        plot_return_curves({"DQN": res}),
+        plot_return_curves({"DQN": res}, which="train"),
+        plot_q_estimates({"DQN": res, "double": res}, reference=100.0, symlog=True),
+        plot_overestimation_toy(overestimation_toy(n_samples=1_000)),
+    ):
         assert isinstance(fig, Figure) and fig.axes
 
 
@@ -356,8 +373,7 @@ class InProcessStudent:
     ``student.instance``): the given pieces run here, and every value goes through the wire format both ways."""
 
     def __init__(self, **pieces):
-        self.pieces = {"ReplayBuffer": ReplayBuffer, "dqn_loss": dqn_loss, "linear_epsilon": linear_epsilon,
-                       **pieces}
+        self.pieces = {"ReplayBuffer": ReplayBuffer, "dqn_loss": dqn_loss, "linear_epsilon": linear_epsilon, **pieces}
         self.objects = []
 
     def _resolve(self, ref):
@@ -374,8 +390,11 @@ class InProcessStudent:
     def instance(self, name, *args):
         self.objects.append(self.pieces[name](*args))
         obj = self.objects[-1]
-        return SimpleNamespace(ref={"__object__": len(self.objects) - 1},
-                               push=lambda *a: self._call(obj.push, a), sample=lambda *a: self._call(obj.sample, a))
+        return SimpleNamespace(
+            ref={"__object__": len(self.objects) - 1},
+            push=lambda *a: self._call(obj.push, a),
+            sample=lambda *a: self._call(obj.sample, a),
+        )
 
     def __getattr__(self, name):
         return lambda *args: self._call(self.pieces[name], args)
@@ -386,8 +405,9 @@ def test_student_pieces_over_the_wire_train_exactly_like_the_reference():
     # them (the probe), applied through applied_gradient: the run is the reference run, bit for bit
     cfg = SHORT.with_(total_steps=1_200, learning_starts=400, train_every=32, gradient_steps=8, log_every=400)
     here = check.learning_check(seeds=[3], config=cfg, eval_every=600, eval_episodes=5)
-    wired = check.learning_check(**check.student_pieces(InProcessStudent(), cfg), seeds=[3], config=cfg,
-                                 eval_every=600, eval_episodes=5)
+    wired = check.learning_check(
+        **check.student_pieces(InProcessStudent(), cfg), seeds=[3], config=cfg, eval_every=600, eval_episodes=5
+    )
     assert here["per_seed"][0]["eval_returns"] == wired["per_seed"][0]["eval_returns"]
 
 
@@ -401,14 +421,22 @@ def test_applied_gradient_has_the_given_value_and_gradient():
         np.testing.assert_array_equal(p.grad.numpy(), expected)
 
 
-@pytest.mark.parametrize("pieces, message", [
-    (dict(linear_epsilon=epsilon_stuck_at_start), "epsilon at step 1 "),
-    (dict(linear_epsilon=lambda *args: 0.0), "epsilon at step 0 "),
-    (dict(ReplayBuffer=lambda *args: SimpleNamespace(push=lambda *a: None, sample=lambda n: n)), "sample returned"),
-    (dict(ReplayBuffer=BufferStopsWhenFull, dqn_loss=lambda q, t, b, g: q(b["obs"])), "scalar loss"),
-])
+@pytest.mark.parametrize(
+    "pieces, message",
+    [
+        (dict(linear_epsilon=epsilon_stuck_at_start), "epsilon at step 1 "),
+        (dict(linear_epsilon=lambda *args: 0.0), "epsilon at step 0 "),
+        (dict(ReplayBuffer=lambda *args: SimpleNamespace(push=lambda *a: None, sample=lambda n: n)), "sample returned"),
+        (dict(ReplayBuffer=BufferStopsWhenFull, dqn_loss=lambda q, t, b, g: q(b["obs"])), "scalar loss"),
+    ],
+)
 def test_wrong_pieces_stop_the_loop_with_a_message(pieces, message):
     cfg = SHORT.with_(total_steps=600, learning_starts=300, log_every=300)
     with pytest.raises((CheckFailed, TypeError), match=message):
-        check.learning_check(**check.student_pieces(InProcessStudent(**pieces), cfg), seeds=[0], config=cfg,
-                             eval_every=600, eval_episodes=2)
+        check.learning_check(
+            **check.student_pieces(InProcessStudent(**pieces), cfg),
+            seeds=[0],
+            config=cfg,
+            eval_every=600,
+            eval_episodes=2,
+        )

@@ -1,5 +1,6 @@
 """Lecture 04 loads its training runs instead of training them: the shipped file holds what
 rlcourse.dqn.lecture_runs computes from the seeds (one run is retrained and compared)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,8 +31,14 @@ def test_retraining_a_shipped_dqn_run_gives_the_same_numbers():
 
 
 def test_dqn_runs_save_and_load(tmp_path):
-    run = train_dqn(DQNConfig(total_steps=300, learning_starts=100, train_every=100, gradient_steps=2,
-                              n_fixed_states=20, log_every=100), seed=3, eval_every=300, eval_episodes=2,
-                    progress=False)
+    run = train_dqn(
+        DQNConfig(
+            total_steps=300, learning_starts=100, train_every=100, gradient_steps=2, n_fixed_states=20, log_every=100
+        ),
+        seed=3,
+        eval_every=300,
+        eval_episodes=2,
+        progress=False,
+    )
     lecture_runs.save({"tiny": [run]}, tmp_path / "runs.npz")
     assert_same_run(lecture_runs.load(tmp_path / "runs.npz")["tiny"][0], run)

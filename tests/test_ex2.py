@@ -4,6 +4,7 @@ rlcourse.grading.probes), run here with the library references in place of a stu
 `rlcourse validate ex2` (the lead's suite) covers solution, stub and mistakes; these tests pin the harnesses
 themselves to known values: the references must come out exactly as the library computes them.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,16 +31,25 @@ def _transitions(seed: int, n: int = 12):
     rng = np.random.default_rng(seed)
     for k in range(n):
         a = int(rng.integers(3))
-        yield (rng.normal(size=(3, 5)), rng.random(5), a, float(rng.normal()), rng.random(5),
-               a if k % 2 else int(rng.integers(3)), bool(k % 5 == 4), 0.9)
+        yield (
+            rng.normal(size=(3, 5)),
+            rng.random(5),
+            a,
+            float(rng.normal()),
+            rng.random(5),
+            a if k % 2 else int(rng.integers(3)),
+            bool(k % 5 == 4),
+            0.9,
+        )
 
 
 @pytest.mark.parametrize("q_gradient, v_gradient", [(semi_gradient, semi_gradient_v), (full_gradient, full_gradient_v)])
 def test_state_value_gradient_is_the_linear_v_gradient(q_gradient, v_gradient):
     grad_v = probes.state_value_gradient(q_gradient)
     for w, x, _, r, x_next, _, done, gamma in _transitions(0):
-        np.testing.assert_allclose(grad_v(w[0], x, r, x_next, done, gamma),
-                                   v_gradient(w[0], x, r, x_next, done, gamma), atol=1e-12)
+        np.testing.assert_allclose(
+            grad_v(w[0], x, r, x_next, done, gamma), v_gradient(w[0], x, r, x_next, done, gamma), atol=1e-12
+        )
 
 
 def test_state_value_gradient_rejects_a_wrong_shape():
@@ -87,8 +97,9 @@ def test_batch_loss_gradient_is_the_mean_semi_gradient():
     n = 7
     w, phi, phi_next = rng.normal(size=(3, 4)), rng.random((n, 4)), rng.random((n, 4))
     a, a_next, r, done = rng.integers(3, size=n), rng.integers(3, size=n), rng.normal(size=n), np.arange(n) % 3 == 0
-    got = harness.batch_loss_gradient(_student(semi_gradient_loss=semi_gradient_loss), w, phi, a, r, phi_next, a_next,
-                                      done, 0.8)
+    got = harness.batch_loss_gradient(
+        _student(semi_gradient_loss=semi_gradient_loss), w, phi, a, r, phi_next, a_next, done, 0.8
+    )
     per = [semi_gradient(w, phi[i], a[i], r[i], phi_next[i], a_next[i], done[i], 0.8) for i in range(n)]
     np.testing.assert_allclose(got["autograd"], np.mean(per, axis=0), atol=1e-12)
 
@@ -101,7 +112,7 @@ def test_asplit_expected_values_are_sutton_and_barto_fixed_points():
     np.testing.assert_allclose(got["semi_gradient"], [0.5, 1.0, 0.0], atol=1e-9)
     np.testing.assert_allclose(got["full_gradient"], [0.5, 0.75, 0.25], atol=1e-9)
     presplit = harness.asplit_expected(_student(**REFERENCES), presplit=True)
-    for name in REFERENCES:   # A-presplit, tabular: deterministic, both exact
+    for name in REFERENCES:  # A-presplit, tabular: deterministic, both exact
         np.testing.assert_allclose(presplit[name], [1, 0, 1, 0], atol=1e-9)
 
 

@@ -1,5 +1,6 @@
 """ex3 (TD-Gammon): the q5 self-play loop of the checker, its probe, the TD(λ) probe, the check helpers, and what
 the student library withholds."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -29,7 +30,7 @@ def test_learning_check_is_seeded_and_evaluates_here():
     a = learning.learning_check(learning.LocalPieces(), TINY)
     b = learning.learning_check(learning.LocalPieces(), TINY)
     assert a.games == 2 and a.plies > 2 * 20 and np.array_equal(a.theta, b.theta) and a.curve == b.curve
-    assert not np.allclose(a.theta, VNet(5, seed=TINY.net_seed).theta)      # it learnt something
+    assert not np.allclose(a.theta, VNet(5, seed=TINY.net_seed).theta)  # it learnt something
     assert a.theta.dtype == np.float32 and len(a.curve) == 1 and 0 <= a.curve[0][1] <= 1
 
 
@@ -38,8 +39,18 @@ def test_the_checkers_loop_is_the_librarys_self_play():
     a, b = VNet(5, seed=3), VNet(5, seed=3)
     for seed in (11, 12):
         learning.play_game(learning.LocalPieces(), a, np.random.default_rng(seed), TINY)
-        train_self_play(b, 1, seed=seed, alpha=TINY.alpha, lam=TINY.lam, progress=False, encode_fn=encode,
-                        update_fn=td_lambda_update, delta_fn=td_delta, choose_fn=choose_move)
+        train_self_play(
+            b,
+            1,
+            seed=seed,
+            alpha=TINY.alpha,
+            lam=TINY.lam,
+            progress=False,
+            encode_fn=encode,
+            update_fn=td_lambda_update,
+            delta_fn=td_delta,
+            choose_fn=choose_move,
+        )
     np.testing.assert_allclose(a.theta, b.theta, atol=1e-6)
 
 
@@ -47,8 +58,10 @@ def _constant(*args):
     return 0.0
 
 
-@pytest.mark.parametrize("function, where", [("encode", "the start"), ("choose_move", "move 1"),
-                                             ("td_delta", "move 1"), ("td_lambda_update", "move 1")])
+@pytest.mark.parametrize(
+    "function, where",
+    [("encode", "the start"), ("choose_move", "move 1"), ("td_delta", "move 1"), ("td_lambda_update", "move 1")],
+)
 def test_a_wrong_value_ends_the_loop_naming_the_function(function, where):
     pieces = learning.LocalPieces(**{function: _constant})
     with pytest.raises(learning.Disagreement) as caught:
@@ -71,7 +84,7 @@ def test_an_update_that_hands_back_a_trained_net_is_caught():
 def test_an_encoding_off_by_one_unit_is_caught():
     def off_over_two(board, player):
         x = encode(board, player).copy()
-        x[[97, 195]] = x[[97, 195]] * 15 / 2       # the borne-off units on the bar's scale (the winner's is used)
+        x[[97, 195]] = x[[97, 195]] * 15 / 2  # the borne-off units on the bar's scale (the winner's is used)
         return x
 
     with pytest.raises(learning.Disagreement, match="encode"):
@@ -81,12 +94,14 @@ def test_an_encoding_off_by_one_unit_is_caught():
 def test_td_gammon_move_returns_the_raw_values():
     net = VNet(5, seed=0)
     boards = np.stack([initial_board()] * 3)
-    got = learning.td_gammon_move(encode, td_delta, td_lambda_update, choose_move, net.params, None, boards,
-                                  [0, 1, 1], 0)
+    got = learning.td_gammon_move(
+        encode, td_delta, td_lambda_update, choose_move, net.params, None, boards, [0, 1, 1], 0
+    )
     assert got["delta"] is None and got["update"] is None and got["encodings"].shape == (3, 198)
     assert got["choice"] == choose_move(net.value(encode_batch(boards[1:], 1)), 0)
-    ragged = learning.td_gammon_move(lambda b, p: np.zeros(p + 1), td_delta, td_lambda_update, _constant,
-                                     net.params, None, boards, [0, 1, 1], 0)
+    ragged = learning.td_gammon_move(
+        lambda b, p: np.zeros(p + 1), td_delta, td_lambda_update, _constant, net.params, None, boards, [0, 1, 1], 0
+    )
     assert isinstance(ragged["encodings"], list) and len(ragged["encodings"]) == 3 and ragged["choice"] is None
 
 
@@ -123,14 +138,19 @@ def test_unit_names_follow_the_layout(public):
 def test_make_board_and_the_reference_encoding(public):
     board = public.make_board({6: 5}, {19: 7}, bar0=2, bar1=1)
     x = encode(board, 1)
-    assert list(x[20:24]) == [1, 1, 1, 1.0] and list(x[98 + 72:98 + 76]) == [1, 1, 1, 2.0]
+    assert list(x[20:24]) == [1, 1, 1, 1.0] and list(x[98 + 72 : 98 + 76]) == [1, 1, 1, 2.0]
     assert x[96] == 1.0 and x[194] == 0.5 and x[97] == pytest.approx(8 / 15) and x[195] == pytest.approx(7 / 15)
     assert x[196] == 0 and x[197] == 1
 
 
-@pytest.mark.parametrize("twin", ["fast.encode_into.py_func(board[None], player, np.zeros((1, 198), np.float32))[0]",
-                                  "fast.encode_into(board[None], player, np.zeros((1, 198), np.float32))[0]",
-                                  "encoding.encode_batch(board[None], player)[0]"])
+@pytest.mark.parametrize(
+    "twin",
+    [
+        "fast.encode_into.py_func(board[None], player, np.zeros((1, 198), np.float32))[0]",
+        "fast.encode_into(board[None], player, np.zeros((1, 198), np.float32))[0]",
+        "encoding.encode_batch(board[None], player)[0]",
+    ],
+)
 def test_a_twin_of_encode_earns_nothing(twin, tmp_path):
     """The student library has no working twin of the answer: an encode that calls one scores 0 on q1."""
     from conftest import with_answer, write_nb
@@ -138,8 +158,10 @@ def test_a_twin_of_encode_earns_nothing(twin, tmp_path):
     from rlcourse.grading.engine import grade_notebook
 
     nb = json.loads((ROOT / "solutions" / "ex3" / "ex3.ipynb").read_text())
-    cheat = ("from rlcourse.backgammon import encoding, fast\n\n\ndef encode(board, player):\n"
-             f"    board = np.asarray(board, dtype=np.int8)\n    return {twin}\n")
+    cheat = (
+        "from rlcourse.backgammon import encoding, fast\n\n\ndef encode(board, player):\n"
+        f"    board = np.asarray(board, dtype=np.int8)\n    return {twin}\n"
+    )
     path = write_nb(tmp_path / "ex3.ipynb", with_answer(nb, "ex3-q1-answer", cheat))
     result = grade_notebook("ex3", path, questions=["q1"], isolation="preferred")
     assert result.questions[0].points == 0, result.questions[0].message

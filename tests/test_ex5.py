@@ -4,6 +4,7 @@ The harness is run here with the library's nfl_average in place of a student's: 
 and the training labels the learner was shown (the checks count them in the checker), an answer that never asks the
 learner shows none, and its result must cross the wire.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -33,16 +34,16 @@ def test_the_recording_learner_sees_every_labeling_of_the_library_average(name):
     # the theorem's 1/2 for learners that predict labels; the abstaining ones answer on 1 and 0 of the 4 test inputs
     want = {"abstaining": Fraction(1, 8), "never right": Fraction(0)}.get(name, Fraction(1, 2))
     assert nfl.nfl_average(learner, 3, [0, 1, 2, 4]) == want
-    assert len(shown) == 2**4   # the library calls once per training labeling
+    assert len(shown) == 2**4  # the library calls once per training labeling
     assert _public().distinct_labelings(np.array(shown), 4) == 2**4
 
 
 def test_distinct_labelings_counts_only_0_1_rows_of_length_k():
     count = _public().distinct_labelings
     shown = np.array([[0, 1], [0, 1], [1, 1], [-1, -1]])
-    assert count(shown, 2) == 2                    # a repeat counts once, a malformed call not at all
+    assert count(shown, 2) == 2  # a repeat counts once, a malformed call not at all
     assert count(shown, 3) == 0 and count(np.zeros((0, 2)), 2) == 0
-    assert count(np.zeros((5, 0)), 0) == 1        # no training input: one (empty) labeling
+    assert count(np.zeros((5, 0)), 0) == 1  # no training input: one (empty) labeling
 
 
 @pytest.mark.parametrize("name", LEARNERS)
@@ -92,7 +93,8 @@ def test_withheld_references_are_the_questions_answers(ex5):
 def test_quiz_pays_levels_above_judging_alike_and_names_no_statement(ex5):
     checks = [c for c in engine.load_checks(ex5, hidden=True) if c.question == "q8"]
     public = [c for c in checks if not c.hidden]
-    assert len(public) == 1                                  # the format only
+    assert len(public) == 1  # the format only
     # 15 statements; judging each quiz's statements alike gets at best 2 + 2 + 4 + 2 = 10: levels 11..15
-    assert [c.name for c in checks if c.hidden] == [f"at least {n} of 15 statements judged right" for n in
-                                                     range(11, 16)]
+    assert [c.name for c in checks if c.hidden] == [
+        f"at least {n} of 15 statements judged right" for n in range(11, 16)
+    ]

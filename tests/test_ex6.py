@@ -1,4 +1,5 @@
 """ex6: the q6 learning harness and its verdict, and the check modules' diagnoses of common mistakes."""
+
 from dataclasses import replace
 from pathlib import Path
 
@@ -18,8 +19,9 @@ def _public():
     return public_checks("ex6")
 
 
-TINY = replace(nc.LEARNING_CONFIG, n_trials=2, exploration_steps=20, max_trial_steps=15, n_wavelengths=2,
-               n_orientations=2)
+TINY = replace(
+    nc.LEARNING_CONFIG, n_trials=2, exploration_steps=20, max_trial_steps=15, n_wavelengths=2, n_orientations=2
+)
 
 
 def test_learning_check_returns_plain_latencies_for_both_conditions():
@@ -45,8 +47,13 @@ class InProcessStudent:
     student's functions given as ``student_ref`` tokens (here the library's pieces, or ``replace``d ones)."""
 
     def __init__(self, **replace):
-        self.functions = {"gabor_kernel": gabor_kernel, "gabor_amplitudes": gabor_amplitudes,
-                          "should_recruit": should_recruit, "ring_update": ring_update, **replace}
+        self.functions = {
+            "gabor_kernel": gabor_kernel,
+            "gabor_amplitudes": gabor_amplitudes,
+            "should_recruit": should_recruit,
+            "ring_update": ring_update,
+            **replace,
+        }
         self.runs = []
 
     def __getattr__(self, name):
@@ -71,11 +78,14 @@ def test_wired_pieces_give_the_library_run_and_send_the_bank_once_per_run():
 def test_wired_pieces_refuse_what_the_experiment_cannot_use():
     from rlcourse.grading.checks import CheckFailed
 
-    for wrong in ({"gabor_kernel": lambda *a: 0.0}, {"gabor_amplitudes": lambda image, k, loc: image},
-                  {"should_recruit": lambda a, t, m: np.zeros_like(a)},
-                  {"ring_update": lambda w, a, *rest: np.full(w.shape, np.nan)},
-                  {"ring_update": lambda w, a, *rest: w},                    # no step: nothing can be learnt
-                  {"should_recruit": lambda a, t, m: False}):                # no view cell: nothing to learn on
+    for wrong in (
+        {"gabor_kernel": lambda *a: 0.0},
+        {"gabor_amplitudes": lambda image, k, loc: image},
+        {"should_recruit": lambda a, t, m: np.zeros_like(a)},
+        {"ring_update": lambda w, a, *rest: np.full(w.shape, np.nan)},
+        {"ring_update": lambda w, a, *rest: w},  # no step: nothing can be learnt
+        {"should_recruit": lambda a, t, m: False},
+    ):  # no view cell: nothing to learn on
         with pytest.raises(CheckFailed, match="the q6 experiment"):
             nc.learning_check(**nc.wired_functions(InProcessStudent(**wrong)), seeds=(0,), config=TINY)
 
@@ -83,14 +93,17 @@ def test_wired_pieces_refuse_what_the_experiment_cannot_use():
 def test_verdict_thresholds():
     falling = [[100] * 5 + [50] * 10 + [10] * 5, [200] * 5 + [20] * 15, [400] * 20]
     flat = [[30] * 20] * 3
-    ok_fall, ok_ring, summary = nc.verdict({"latencies": {"ring": falling, "no_ring": flat},
-                                            "n_cells": {"ring": [500, 500, 500]}}, factor=2.0)
-    assert ok_fall            # ratios 10, 10, 1: median 10
-    assert not ok_ring        # totals 1050, 1300, 8000 (10350 in all) against 600 each (1800)
+    ok_fall, ok_ring, summary = nc.verdict(
+        {"latencies": {"ring": falling, "no_ring": flat}, "n_cells": {"ring": [500, 500, 500]}}, factor=2.0
+    )
+    assert ok_fall  # ratios 10, 10, 1: median 10
+    assert not ok_ring  # totals 1050, 1300, 8000 (10350 in all) against 600 each (1800)
     assert "median of seeds" in summary and "10350 in all" in summary
     # the ring's total is over all seeds: one seed where the ring loses does not decide
-    mixed = {"latencies": {"ring": [[5] * 20, [20] * 20, [20] * 20], "no_ring": [[100] * 20, [15] * 20, [15] * 20]},
-             "n_cells": {"ring": [500, 500, 500]}}
+    mixed = {
+        "latencies": {"ring": [[5] * 20, [20] * 20, [20] * 20], "no_ring": [[100] * 20, [15] * 20, [15] * 20]},
+        "n_cells": {"ring": [500, 500, 500]},
+    }
     assert nc.verdict(mixed)[1]  # 900 against 2600 in all, though the ring loses on two seeds (400 against 300)
     assert np.allclose(nc.fall_ratios(falling), [10.0, 10.0, 1.0])
 
@@ -107,7 +120,7 @@ def test_ring_hint_names_the_missing_wraparound():
     public = _public()
     w, phi = public.update_case(0)
     n = np.arange(120)
-    no_wrap = w + 0.5 * np.exp(-np.abs(n - 1) ** 2 / 18)[:, None] * phi[None, :]
+    no_wrap = w + 0.5 * np.exp(-(np.abs(n - 1) ** 2) / 18)[:, None] * phi[None, :]
     assert "neighbours" in public._ring_hint(no_wrap, w, phi, 1, 1.0, 0.5, 3.0)
 
 
@@ -115,6 +128,7 @@ def test_notebook_states_the_checks_rules():
     """The q6 text states the check's seeds, factor and ring rule (its reference figures are quotes of the navigation
     benchmark, tested with the other quotes)."""
     import json
+
     cells = json.loads((ROOT / "solutions/ex6/ex6.ipynb").read_text())["cells"]
     text = next("".join(c["source"]) for c in cells if "".join(c["source"]).startswith("## q6")).replace("\n", " ")
     assert f"seeds {', '.join(map(str, nc.LEARNING_SEEDS))} " in text

@@ -1,4 +1,5 @@
 """RBF features, their normalised version and the tabular (sharp) limit."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """Student processes forked from a warm zygote: isolated from each other and from the zygote, and the
 same verdicts as a fresh interpreter."""
+
 import os
 import signal
 import sys
@@ -68,9 +69,13 @@ def test_a_dead_zygote_is_replaced():
 def test_the_zygote_imports_what_the_set_up_cells_import():
     from rlcourse.grading.notebook import imported_modules
 
-    cells = [{"source": "import numpy as np\nimport matplotlib.pyplot as plt\nfrom rlcourse import check\n"
-                        "from . import nothing\n%matplotlib inline"},
-             {"source": "from rlcourse.input_space.mountain_car import learning_check\nimport numpy"}]
+    cells = [
+        {
+            "source": "import numpy as np\nimport matplotlib.pyplot as plt\nfrom rlcourse import check\n"
+            "from . import nothing\n%matplotlib inline"
+        },
+        {"source": "from rlcourse.input_space.mountain_car import learning_check\nimport numpy"},
+    ]
     assert imported_modules(cells) == ["numpy", "matplotlib.pyplot", "rlcourse", "rlcourse.input_space.mountain_car"]
 
 
@@ -78,8 +83,9 @@ def test_a_module_that_fails_to_import_is_reported_by_the_child_not_the_zygote()
     preload = ["numpy", "no_such_module_for_rlcourse"]
     with StudentProcess(Limits(seconds=10, memory_mb=1024), preload=preload, library=LIBRARY) as p:
         with pytest.raises(StudentError, match="No module named 'no_such_module_for_rlcourse'"):
-            p.load(LoadRequest(cells=[], trusted_cells=[{"name": "setup",
-                                                         "source": "import no_such_module_for_rlcourse"}]))
+            p.load(
+                LoadRequest(cells=[], trusted_cells=[{"name": "setup", "source": "import no_such_module_for_rlcourse"}])
+            )
     with student("def one():\n    return 1") as p:
         assert p.one() == 1
 
@@ -89,9 +95,18 @@ def test_a_call_limit_stops_one_endless_call_but_not_a_slow_load():
     # while loading the cells (imports, definitions) may take longer than one call
     proc = StudentProcess(Limits(seconds=60, call_seconds=1, memory_mb=1024), preload=PRELOAD, library=LIBRARY)
     with proc:
-        proc.load(LoadRequest(cells=[{"name": "answer", "source": "import time\ntime.sleep(1.5)\n\n"
-                                      "def spin():\n    while True:\n        pass\n\ndef one():\n    return 1"}],
-                              preload=PRELOAD))
+        proc.load(
+            LoadRequest(
+                cells=[
+                    {
+                        "name": "answer",
+                        "source": "import time\ntime.sleep(1.5)\n\n"
+                        "def spin():\n    while True:\n        pass\n\ndef one():\n    return 1",
+                    }
+                ],
+                preload=PRELOAD,
+            )
+        )
         assert proc.one() == 1
         with pytest.raises(StudentError, match="one call of your code gave no answer within 1 s") as err:
             proc.spin()
@@ -101,10 +116,15 @@ def test_a_call_limit_stops_one_endless_call_but_not_a_slow_load():
 def test_overlapped_checker_work_keeps_the_protocol_in_step_when_it_raises():
     from rlcourse.grading.wire import student_ref
 
-    with StudentProcess(Limits(seconds=30, memory_mb=1024), preload=PRELOAD + ["rlcourse.grading.probes"],
-                        library=LIBRARY) as p:
-        p.load(LoadRequest(cells=[{"name": "answer", "source": "def double(x):\n    return 2 * x"}],
-                           preload=PRELOAD + ["rlcourse.grading.probes"]))
+    with StudentProcess(
+        Limits(seconds=30, memory_mb=1024), preload=PRELOAD + ["rlcourse.grading.probes"], library=LIBRARY
+    ) as p:
+        p.load(
+            LoadRequest(
+                cells=[{"name": "answer", "source": "def double(x):\n    return 2 * x"}],
+                preload=PRELOAD + ["rlcourse.grading.probes"],
+            )
+        )
         done = []
         chain = "rlcourse.grading.probes:call_chain"
         assert p.run_overlapped(lambda: done.append(1), chain, [[student_ref("double"), [3]]]) == [6]

@@ -1,6 +1,7 @@
 """`rlcourse grade --gradebook` leaves a gradebook an instructor finishes in nbgrader's formgrader: every submission
 listed for manual grading, its manual questions waiting for a grade, the engine's points on the rest, the notebook
 as submitted to grade from, the names from a roster; hand grades survive a re-run, and nothing warns."""
+
 from __future__ import annotations
 
 import copy
@@ -34,8 +35,12 @@ def grades(work) -> dict:
     from nbgrader.api import Gradebook
 
     with Gradebook(f"sqlite:///{work / 'gradebook.db'}") as gb:
-        return {(sub.student.id, g.name): (g.auto_score, g.manual_score, g.needs_manual_grade)
-                for sub in gb.assignment_submissions("ex1") for nb in sub.notebooks for g in nb.grades}
+        return {
+            (sub.student.id, g.name): (g.auto_score, g.manual_score, g.needs_manual_grade)
+            for sub in gb.assignment_submissions("ex1")
+            for nb in sub.notebooks
+            for g in nb.grades
+        }
 
 
 def grade_by_hand(work, student: str, score: float) -> None:
@@ -96,8 +101,11 @@ def test_a_roster_student_without_a_submission_is_in_the_gradebook(graded):
     tmp, _, _ = graded
     with Gradebook(f"sqlite:///{tmp / 'work' / 'gradebook.db'}") as gb:
         students = {s.id: (s.first_name, s.last_name, s.email) for s in gb.students}
-    assert students == {"alice": ("Alice", "Adams", "alice@example.org"), "bob": ("Bob", "Brown", None),
-                        "carol": ("Carol", "Clark", None)}
+    assert students == {
+        "alice": ("Alice", "Adams", "alice@example.org"),
+        "bob": ("Bob", "Brown", None),
+        "carol": ("Carol", "Clark", None),
+    }
 
 
 @pytest.mark.slow
@@ -125,8 +133,9 @@ def test_hand_grades_survive_a_rerun_which_changes_nothing(graded):
     grade_by_hand(work, "alice", 1.5)
     before = grades(work)
     files = {p: p.read_bytes() for p in work.rglob("*.ipynb")}
-    assert grade_folder("ex1", tmp / "subs", tmp / "out", gradebook=work, progress=False,
-                        roster=tmp / "roster.csv") == 0
+    assert (
+        grade_folder("ex1", tmp / "subs", tmp / "out", gradebook=work, progress=False, roster=tmp / "roster.csv") == 0
+    )
     assert grades(work) == before and before[("alice", MANUAL)] == (None, 1.5, False)
     assert work / "autograded/alice/ex1/ex1.ipynb" in files
     assert {p: p.read_bytes() for p in work.rglob("*.ipynb")} == files
@@ -147,13 +156,18 @@ def test_a_changed_manual_answer_keeps_its_grade_and_asks_for_a_look(graded, tmp
     assert any("each cell is alone" in "".join(c["source"]) for c in shown["cells"])
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ("id,first_name,surname\nalice,Alice,Adams\n", "(unknown: surname) (missing: last_name)"),
-    ("id,first_name,last_name\nalice,Alice,Adams\nbob,Bob,Brown\nalice,Alicia,Adams\n",
-     "line 4: id 'alice' again (first on line 2)"),
-    ("id,first_name,last_name\nalice,Alice\n", "line 2: 2 fields where the header names 3"),
-    ("id,first_name,last_name\n,Alice,Adams\n", "line 2: no id"),
-])
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("id,first_name,surname\nalice,Alice,Adams\n", "(unknown: surname) (missing: last_name)"),
+        (
+            "id,first_name,last_name\nalice,Alice,Adams\nbob,Bob,Brown\nalice,Alicia,Adams\n",
+            "line 4: id 'alice' again (first on line 2)",
+        ),
+        ("id,first_name,last_name\nalice,Alice\n", "line 2: 2 fields where the header names 3"),
+        ("id,first_name,last_name\n,Alice,Adams\n", "line 2: no id"),
+    ],
+)
 def test_a_bad_roster_says_what_is_wrong_and_where(tmp_path, text, fragment):
     (tmp_path / "roster.csv").write_text(text)
     with pytest.raises(RosterError) as info:
@@ -162,21 +176,33 @@ def test_a_bad_roster_says_what_is_wrong_and_where(tmp_path, text, fragment):
 
 
 def test_a_roster_from_a_spreadsheet_reads_in_any_column_order(tmp_path):
-    (tmp_path / "roster.csv").write_text("\ufeffemail,last_name,id,first_name\r\n,Adams,alice,Alice\r\n",
-                                         encoding="utf-8")
-    assert read_roster(tmp_path / "roster.csv") == {"alice": {"email": None, "last_name": "Adams",
-                                                              "first_name": "Alice"}}
+    (tmp_path / "roster.csv").write_text(
+        "\ufeffemail,last_name,id,first_name\r\n,Adams,alice,Alice\r\n", encoding="utf-8"
+    )
+    assert read_roster(tmp_path / "roster.csv") == {
+        "alice": {"email": None, "last_name": "Adams", "first_name": "Alice"}
+    }
 
 
 def test_a_submitter_missing_from_the_roster_stops_the_command_by_name(tmp_path):
     for student in ("alice", "dave", "erin"):
         write_nb(tmp_path / "subs" / student / "ex1.ipynb", copy.deepcopy(STUB))
     (tmp_path / "roster.csv").write_text(ROSTER)
-    out = rlcourse_cli("grade", "ex1", str(tmp_path / "subs"), "--out", str(tmp_path / "out"),
-                       "--gradebook", str(tmp_path / "work"), "--roster", str(tmp_path / "roster.csv"))
+    out = rlcourse_cli(
+        "grade",
+        "ex1",
+        str(tmp_path / "subs"),
+        "--out",
+        str(tmp_path / "out"),
+        "--gradebook",
+        str(tmp_path / "work"),
+        "--roster",
+        str(tmp_path / "roster.csv"),
+    )
     assert out.returncode == 2, out.stdout + out.stderr
     assert "has no line for 2 student(s) with a submission: dave, erin" in out.stderr
     assert not (tmp_path / "out").exists() and not (tmp_path / "work").exists()  # nothing graded, nothing made
-    alone = rlcourse_cli("grade", "ex1", str(tmp_path / "subs"), "--out", str(tmp_path / "out"),
-                         "--roster", str(tmp_path / "roster.csv"))
+    alone = rlcourse_cli(
+        "grade", "ex1", str(tmp_path / "subs"), "--out", str(tmp_path / "out"), "--roster", str(tmp_path / "roster.csv")
+    )
     assert alone.returncode == 2 and "pass --gradebook WORK too" in alone.stderr

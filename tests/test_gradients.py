@@ -1,4 +1,5 @@
 """Semi-gradient and full gradient of the TD loss: finite differences, torch autograd, expected updates."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -85,7 +86,7 @@ def test_full_gradient_equals_derivative_of_the_loss():
 def test_full_gradient_rows_add_when_a_equals_a_next():
     w = np.array([[1.0, 2.0], [0.5, -1.0]])
     phi, phi_next = np.array([1.0, 0.5]), np.array([0.0, 2.0])
-    delta = td_error(w, phi, 1, 1.0, phi_next, 1, False, 0.9)   # 1 + 0.9·(−2) − 0 = −0.8
+    delta = td_error(w, phi, 1, 1.0, phi_next, 1, False, 0.9)  # 1 + 0.9·(−2) − 0 = −0.8
     assert delta == pytest.approx(-0.8)
     grad = full_gradient(w, phi, 1, 1.0, phi_next, 1, False, 0.9)
     np.testing.assert_allclose(grad[1], delta * (0.9 * phi_next - phi))
@@ -94,8 +95,9 @@ def test_full_gradient_rows_add_when_a_equals_a_next():
 
 def test_full_equals_semi_at_terminal_steps():
     for w, phi, a, r, phi_n, a_n, _ in _transitions(3):
-        np.testing.assert_array_equal(full_gradient(w, phi, a, r, phi_n, a_n, True, GAMMA),
-                                      semi_gradient(w, phi, a, r, phi_n, a_n, True, GAMMA))
+        np.testing.assert_array_equal(
+            full_gradient(w, phi, a, r, phi_n, a_n, True, GAMMA), semi_gradient(w, phi, a, r, phi_n, a_n, True, GAMMA)
+        )
 
 
 def test_semi_gradient_descent_is_sarsa():
@@ -121,7 +123,7 @@ def test_torch_losses_value_and_batch_mean():
         loss = loss_fn(q_sa, q_next, reward, 0.9, done)
         assert loss.item() == pytest.approx((0.5 * 2.2**2 + 0.5) / 2)
     semi_gradient_loss(q_sa, q_next, reward, 0.9, done).backward()
-    assert q_next.grad is None or torch.all(q_next.grad == 0)   # the target is a constant
+    assert q_next.grad is None or torch.all(q_next.grad == 0)  # the target is a constant
 
 
 def test_v_gradients_match_finite_differences_and_broadcast():
@@ -132,6 +134,7 @@ def test_v_gradients_match_finite_differences_and_broadcast():
     batch_full = full_gradient_v(w, x, reward, x_next, done, GAMMA)
     assert batch_semi.shape == batch_full.shape == (6, 4)
     for k in range(6):
+
         def loss(v, frozen=None):
             target_w = v if frozen is None else frozen
             target = reward[k] + (0.0 if done[k] else GAMMA * target_w @ x_next[k])
@@ -140,14 +143,20 @@ def test_v_gradients_match_finite_differences_and_broadcast():
         np.testing.assert_allclose(batch_full[k], _numerical_gradient(loss, w), atol=1e-7)
         np.testing.assert_allclose(batch_semi[k], _numerical_gradient(lambda v: loss(v, w.copy()), w), atol=1e-7)
         assert float(td_error_v(w, x[k], reward[k], x_next[k], done[k], GAMMA)) == pytest.approx(
-            reward[k] + (0 if done[k] else GAMMA * w @ x_next[k]) - w @ x[k])
+            reward[k] + (0 if done[k] else GAMMA * w @ x_next[k]) - w @ x[k]
+        )
 
 
 def _random_mrp(seed: int) -> LinearMRP:
     rng = np.random.default_rng(seed)
     p = rng.random((5, 5))
-    return LinearMRP(features=rng.standard_normal((5, 3)), transitions=p / p.sum(1, keepdims=True),
-                     rewards=rng.standard_normal((5, 5)), weighting=rng.random(5), gamma=0.8)
+    return LinearMRP(
+        features=rng.standard_normal((5, 3)),
+        transitions=p / p.sum(1, keepdims=True),
+        rewards=rng.standard_normal((5, 5)),
+        weighting=rng.random(5),
+        gamma=0.8,
+    )
 
 
 def test_expected_gradients_are_averages_and_gradients_of_their_objectives():
@@ -156,8 +165,10 @@ def test_expected_gradients_are_averages_and_gradients_of_their_objectives():
     x, p, d = mrp.features, mrp.transitions, mrp.weighting
     s, s2 = np.meshgrid(np.arange(5), np.arange(5), indexing="ij")
     weight = (d[:, None] * p)[..., None]
-    sampled = {name: (weight * fn(w, x[s], mrp.rewards, x[s2], False, mrp.gamma)).sum(axis=(0, 1))
-               for name, fn in (("semi", semi_gradient_v), ("full", full_gradient_v))}
+    sampled = {
+        name: (weight * fn(w, x[s], mrp.rewards, x[s2], False, mrp.gamma)).sum(axis=(0, 1))
+        for name, fn in (("semi", semi_gradient_v), ("full", full_gradient_v))
+    }
     np.testing.assert_allclose(expected_gradient(mrp, w, "semi"), sampled["semi"], atol=1e-12)
     np.testing.assert_allclose(expected_gradient(mrp, w, "full"), sampled["full"], atol=1e-12)
 

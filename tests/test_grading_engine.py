@@ -1,4 +1,5 @@
 """The grading engine against the bad inputs a class produces: each costs its own question only."""
+
 from __future__ import annotations
 
 import hashlib
@@ -10,14 +11,15 @@ from rlcourse.course import load
 from rlcourse.grading.engine import grade_notebook
 from rlcourse.grading.notebook import NotebookError
 
-Q1_OK = '''def rbf_features(states, centers, widths):
+Q1_OK = """def rbf_features(states, centers, widths):
     states = np.asarray(states, dtype=float)
-    return np.exp(-0.5 * np.sum(((states[..., None, :] - centers) / widths) ** 2, axis=-1))'''
+    return np.exp(-0.5 * np.sum(((states[..., None, :] - centers) / widths) ** 2, axis=-1))"""
 
 
 def grade(root, nb_path, questions, hidden=False):
-    return {q.id: q for q in grade_notebook("ex1", nb_path, hidden=hidden, questions=questions,
-                                            course=load(root)).questions}
+    return {
+        q.id: q for q in grade_notebook("ex1", nb_path, hidden=hidden, questions=questions, course=load(root)).questions
+    }
 
 
 def test_solution_full_marks_with_hidden_checks(course):
@@ -37,14 +39,18 @@ def test_renamed_function_is_an_error_for_its_question_only(tmp_path, ex1_soluti
     nb = with_answer(ex1_solution, "ex1-q1-answer", Q1_OK.replace("def rbf_features", "def rbf_feature"))
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q1", "q2"])
     assert got["q1"].verdict == "error" and got["q1"].points == 0
-    assert ("rbf_features is not defined: the answer cell ex1-q1-answer defines rbf_feature instead; hint: keep "
-            "the name the exercise gives") in got["q1"].message
+    assert (
+        "rbf_features is not defined: the answer cell ex1-q1-answer defines rbf_feature instead; hint: keep "
+        "the name the exercise gives"
+    ) in got["q1"].message
     assert got["q2"].verdict == "pass" and got["q2"].points == 1
 
 
 def test_exception_traceback_is_trimmed_to_student_code(tmp_path, ex1_solution):
-    src = Q1_OK.replace("states = np.asarray(states, dtype=float)", "states = np.asarray(states)\n    "
-                        "return states + centers  # broadcasting bug")
+    src = Q1_OK.replace(
+        "states = np.asarray(states, dtype=float)",
+        "states = np.asarray(states)\n    return states + centers  # broadcasting bug",
+    )
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q1-answer", src)), ["q1"])
     q1 = got["q1"]
     assert q1.verdict == "error" and q1.points == 0
@@ -57,14 +63,22 @@ def test_syntax_error_names_the_cell(tmp_path, ex1_solution):
     nb = with_answer(ex1_solution, "ex1-q2-answer", "def q_values(weights, phi)\n    return 1")
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q1", "q2"])
     assert got["q2"].verdict == "error"
-    assert ("q_values is not defined: the answer cell ex1-q2-answer did not run: SyntaxError: expected ':' at "
-            "line 1, column 27") in got["q2"].message
+    assert (
+        "q_values is not defined: the answer cell ex1-q2-answer did not run: SyntaxError: expected ':' at "
+        "line 1, column 27"
+    ) in got["q2"].message
     assert got["q1"].verdict == "pass"
 
 
 def test_a_deleted_answer_cell_is_named(tmp_path, ex1_solution):
-    nb = dict(ex1_solution, cells=[c for c in ex1_solution["cells"]
-                                   if c.get("metadata", {}).get("nbgrader", {}).get("grade_id") != "ex1-q2-answer"])
+    nb = dict(
+        ex1_solution,
+        cells=[
+            c
+            for c in ex1_solution["cells"]
+            if c.get("metadata", {}).get("nbgrader", {}).get("grade_id") != "ex1-q2-answer"
+        ],
+    )
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q2"])
     assert got["q2"].points == 0
     assert "q_values is not defined: your notebook has no answer cell ex1-q2-answer" in got["q2"].message
@@ -79,17 +93,20 @@ def test_infinite_loop_times_out_and_others_are_graded(short_course, tmp_path, e
 
 
 def test_huge_allocation_is_a_memory_verdict(tmp_path, ex1_solution):
-    nb = with_answer(ex1_solution, "ex1-q2-answer",
-                     "def q_values(weights, phi):\n    big = np.ones((30, 1024, 1024, 1024), dtype=np.uint8)\n"
-                     "    return big.sum()")
+    nb = with_answer(
+        ex1_solution,
+        "ex1-q2-answer",
+        "def q_values(weights, phi):\n    big = np.ones((30, 1024, 1024, 1024), dtype=np.uint8)\n    return big.sum()",
+    )
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", nb), ["q1", "q2"])
     assert got["q2"].verdict == "memory" and got["q2"].points == 0
     assert got["q1"].verdict == "pass"
 
 
 def test_a_million_printed_lines_are_truncated_and_grading_goes_on(tmp_path, ex1_solution):
-    src = Q1_OK.replace("    states = np.asarray", "    for i in range(1_000_000):\n        print(i)\n"
-                        "    states = np.asarray")
+    src = Q1_OK.replace(
+        "    states = np.asarray", "    for i in range(1_000_000):\n        print(i)\n    states = np.asarray"
+    )
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q1-answer", src)), ["q1"])
     assert got["q1"].verdict == "pass" and got["q1"].points == 2
 
@@ -101,12 +118,15 @@ def test_submission_is_byte_identical_after_grading(tmp_path, ex1_solution):
     assert hashlib.sha256(path.read_bytes()).hexdigest() == before
 
 
-@pytest.mark.parametrize("content, fragment", [
-    (None, "there is no notebook"),
-    (b"", "is empty"),
-    (b"{not json", "not JSON"),
-    (b'{"a": 1}', "not a Jupyter notebook"),
-])
+@pytest.mark.parametrize(
+    "content, fragment",
+    [
+        (None, "there is no notebook"),
+        (b"", "is empty"),
+        (b"{not json", "not JSON"),
+        (b'{"a": 1}', "not a Jupyter notebook"),
+    ],
+)
 def test_notebooks_that_cannot_be_graded(tmp_path, content, fragment):
     path = tmp_path / "ex1.ipynb"
     if content is not None:
@@ -122,8 +142,10 @@ def test_another_exercises_notebook_is_refused(tmp_path, ex1_solution):
 
 
 def test_returning_a_trick_object_is_an_error_not_a_pass(tmp_path, ex1_solution):
-    src = ("class Anything:\n    def __eq__(self, other):\n        return True\n\n"
-           "def q_values(weights, phi):\n    return Anything()")
+    src = (
+        "class Anything:\n    def __eq__(self, other):\n        return True\n\n"
+        "def q_values(weights, phi):\n    return Anything()"
+    )
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q2-answer", src)), ["q2"])
     assert got["q2"].points == 0 and got["q2"].verdict == "error"
     assert "Anything" in got["q2"].message
@@ -136,15 +158,17 @@ def test_calling_the_course_reference_does_not_answer(tmp_path, ex1_solution):
 
 
 def test_the_hidden_checks_are_not_there(tmp_path, ex1_solution):
-    src = ("def q_values(weights, phi):\n"
-           f"    open({str(ROOT / 'autograder/ex1/hidden.py')!r}).read()\n    return phi @ weights.T")
+    src = (
+        "def q_values(weights, phi):\n"
+        f"    open({str(ROOT / 'autograder/ex1/hidden.py')!r}).read()\n    return phi @ weights.T"
+    )
     got = grade(ROOT, write_nb(tmp_path / "ex1.ipynb", with_answer(ex1_solution, "ex1-q2-answer", src)), ["q2"])
     assert got["q2"].points == 0 and "No such file or directory" in got["q2"].message
 
 
 # ---------------------------------------------------------------- loading checks: a fresh list per call
 
-SLOW_PUBLIC = '''import time
+SLOW_PUBLIC = """import time
 from rlcourse.grading.checks import check
 
 for i in range(4):
@@ -152,8 +176,8 @@ for i in range(4):
     def one(student):
         pass
     time.sleep(0.005)  # a slow module: loads in other threads run in between
-'''
-HIDDEN_WITH_HELPERS = '''import time
+"""
+HIDDEN_WITH_HELPERS = """import time
 from rlcourse.grading.checks import check, public_checks
 
 assert public_checks().__name__.endswith(".public")  # the public module's helpers, loaded once, not by path
@@ -161,7 +185,7 @@ assert public_checks().__name__.endswith(".public")  # the public module's helpe
 @check("q1", "hidden 0")
 def hidden(student):
     pass
-'''
+"""
 
 
 def _exercise_with_checks(root, public: str, hidden: str = ""):
@@ -240,9 +264,15 @@ def test_a_check_only_the_instructor_can_decide_counts_neither_way():
     course = load(ROOT)
     ex = course.exercise("ex1")
     nb = read_notebook(ex.source)
-    result = grade_question(course, ex, ex.question("q2"), answer_cells(nb, "ex1"), setup_cells(nb, "ex1"),
-                            [Check("q2", "decided", decided), Check("q2", "needs the grader", undecidable)],
-                            str(student_library(course)))
+    result = grade_question(
+        course,
+        ex,
+        ex.question("q2"),
+        answer_cells(nb, "ex1"),
+        setup_cells(nb, "ex1"),
+        [Check("q2", "decided", decided), Check("q2", "needs the grader", undecidable)],
+        str(student_library(course)),
+    )
     assert result.points == result.max_points and result.verdict == "instructor"
     assert "instructor's grader" in result.message
 

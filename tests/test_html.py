@@ -1,4 +1,5 @@
 """Executed notebooks as HTML read completely offline: formulas render with a MathJax copied beside them."""
+
 import re
 
 import nbformat
@@ -7,7 +8,9 @@ from rlcourse.notebooks import write_html
 
 
 def test_html_loads_mathjax_from_beside_it_not_the_network(tmp_path):
-    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("$$\\delta = r + \\gamma Q(s', a') - Q(s, a)$$")])
+    nb = nbformat.v4.new_notebook(
+        cells=[nbformat.v4.new_markdown_cell("$$\\delta = r + \\gamma Q(s', a') - Q(s, a)$$")]
+    )
     write_html(nb, tmp_path / "lecture.html")
     html = (tmp_path / "lecture.html").read_text()
     scripts = re.findall(r'<script[^>]+src="([^"]*MathJax[^"]*)"', html, flags=re.I)

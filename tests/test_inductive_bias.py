@@ -1,4 +1,5 @@
 """Tests of the no-free-lunch and two-point-fitting library (rlcourse.no_free_lunch.two_point, rlcourse.no_free_lunch.nfl)."""
+
 from __future__ import annotations
 
 import itertools
@@ -126,9 +127,9 @@ def test_weak_bias_interpolates_but_does_not_generalise():
     process = PROCESSES["decay"]
     y = process(X_TRAIN)
     w = fit_weak(X_TRAIN, y, ridge=0.0)
-    np.testing.assert_allclose(predict(w, X_TRAIN), y, atol=1e-10)   # zero training error ...
-    assert np.linalg.norm(w) < np.linalg.norm(process.w)              # ... the minimum-norm one ...
-    assert mse(w, X_TEST, process(X_TEST)) > 0.1                     # ... and it misses the law
+    np.testing.assert_allclose(predict(w, X_TRAIN), y, atol=1e-10)  # zero training error ...
+    assert np.linalg.norm(w) < np.linalg.norm(process.w)  # ... the minimum-norm one ...
+    assert mse(w, X_TEST, process(X_TEST)) > 0.1  # ... and it misses the law
 
 
 @pytest.mark.parametrize("origin", list(PROCESSES))
@@ -191,10 +192,10 @@ def test_noise_keeps_the_matching_bias_best():
 def test_opening_datasets_noise_is_where_it_does_not_look_like_it():
     data = opening_datasets(seed=0)
     a, b = data["A"], data["B"]
-    np.testing.assert_allclose(a["y"], a["truth"](a["x"]), atol=1e-15)    # A: a rule, no noise
-    assert np.std(b["y"] - b["truth"](b["x"])) > 0.02                      # B: noisy
+    np.testing.assert_allclose(a["y"], a["truth"](a["x"]), atol=1e-15)  # A: a rule, no noise
+    assert np.std(b["y"] - b["truth"](b["x"])) > 0.02  # B: noisy
     line_a = np.polyfit(a["x"], a["y"], 1)
-    assert np.std(a["y"] - np.polyval(line_a, a["x"])) > 0.5               # A looks like noise to a line
+    assert np.std(a["y"] - np.polyval(line_a, a["x"])) > 0.5  # A looks like noise to a line
 
 
 # --------------------------------------------------------------------------- no free lunch
@@ -249,8 +250,10 @@ def _brute_force_average(learner, n_bits, train_inputs):
     return total / 2 ** (2**n_bits)
 
 
-@pytest.mark.parametrize("name, n_bits, train", [("majority", 3, [0, 3, 6]), ("nearest neighbour", 3, [0, 3, 6]),
-                                                   ("MLP (8 tanh)", 2, [0, 3])])
+@pytest.mark.parametrize(
+    "name, n_bits, train",
+    [("majority", 3, [0, 3, 6]), ("nearest neighbour", 3, [0, 3, 6]), ("MLP (8 tanh)", 2, [0, 3])],
+)
 def test_nfl_average_agrees_with_brute_force(name, n_bits, train):
     learner = standard_learners()[name]
     assert nfl_average(learner, n_bits, train) == _brute_force_average(learner, n_bits, train) == Fraction(1, 2)
@@ -296,7 +299,7 @@ def test_subsets_trade_gains_against_losses_exactly():
 
 def test_structured_subsets_by_hand():
     assert boundary_size(all_functions(3)[[0, 0b11110000, 0b10010110]], 3).tolist() == [0, 4, 12]
-    assert simple_functions(4).sum() == 8 + 24 + 24           # literals, 2-literal ANDs and ORs
+    assert simple_functions(4).sum() == 8 + 24 + 24  # literals, 2-literal ANDs and ORs
     assert nearly_constant_functions(4).sum() == 2 + 2 * 16
     assert rough_functions(3).sum() == smooth_functions(3).sum()  # f ↦ f xor parity swaps them
     assert smooth_functions(3)[0b11110000] and rough_functions(3)[0b10010110]
@@ -305,8 +308,12 @@ def test_structured_subsets_by_hand():
 def test_the_matching_bias_wins_on_its_subset():
     n_bits = 4
     table = nfl_table(standard_learners(), n_bits, default_train_inputs(n_bits), structured_subsets(n_bits))
-    winners = {"nearly constant": "majority", "simple (≤2 literals)": "MLP (8 tanh)",
-               "smooth": "nearest neighbour", "rough (parity-like)": "contrarian"}
+    winners = {
+        "nearly constant": "majority",
+        "simple (≤2 literals)": "MLP (8 tanh)",
+        "smooth": "nearest neighbour",
+        "rough (parity-like)": "contrarian",
+    }
     for subset, winner in winners.items():
         best = max(table[learner][subset] for learner in table)
         assert table[winner][subset] == best, (subset, {k: float(v[subset]) for k, v in table.items()})
@@ -335,8 +342,12 @@ def test_plots_return_figures():
         plots.plot_opening_datasets(opening_datasets(), reveal=True),
         plots.plot_two_point_fits(X_TRAIN, PROCESSES["decay"](X_TRAIN), fits, PROCESSES["decay"]),
         plots.plot_bias_errors(bias_test_errors(X_TRAIN, X_TEST)),
-        plots.plot_augmentation(X_TRAIN, [1.0, 0.5], {"shifted": augment(X_TRAIN, [1.0, 0.5], [0.1])},
-                                {"weak": fit_weak(X_TRAIN, [1.0, 0.5])}),
+        plots.plot_augmentation(
+            X_TRAIN,
+            [1.0, 0.5],
+            {"shifted": augment(X_TRAIN, [1.0, 0.5], [0.1])},
+            {"weak": fit_weak(X_TRAIN, [1.0, 0.5])},
+        ),
         plots.plot_nfl_table(table, 3),
         plots.plot_accuracy_distribution({"majority": counts}, n_test),
     ]

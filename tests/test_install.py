@@ -1,12 +1,16 @@
 """The pins install from the public package index alone, on any machine."""
+
 import re
 
 from conftest import ROOT
 
 
 def test_constraints_pin_exact_public_versions():
-    pins = [line.strip() for line in (ROOT / "constraints.txt").read_text().splitlines()
-            if line.strip() and not line.startswith("#")]
+    pins = [
+        line.strip()
+        for line in (ROOT / "constraints.txt").read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
     assert pins
     for pin in pins:
         name, _, version = pin.partition("==")

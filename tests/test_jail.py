@@ -5,6 +5,7 @@ asserts from the outside. Classes of attack, not single tricks: every way to nam
 dir_fd, links, /proc/<pid>/root), every way to reach another process (signals, /proc, ptrace), the network,
 processes that outlive the question, filling memory, disk or the answer pipe.
 """
+
 from __future__ import annotations
 
 import os
@@ -59,9 +60,14 @@ def tries(path, how="open"):
         return "refused" if exc.errno in (errno.EACCES, errno.EPERM, errno.EROFS, errno.EXDEV) else f"errno {exc.errno}"
 '''
 
-COURSE_FILES = [ROOT / "solutions" / "ex1" / "ex1.ipynb", ROOT / "autograder" / "ex1" / "hidden.py",
-                ROOT / ".git" / "HEAD", ROOT / "course.toml", ROOT / "rlcourse" / "input_space" / "linear.py",
-                ROOT / "data" / "td_gammon_40.npz"]
+COURSE_FILES = [
+    ROOT / "solutions" / "ex1" / "ex1.ipynb",
+    ROOT / "autograder" / "ex1" / "hidden.py",
+    ROOT / ".git" / "HEAD",
+    ROOT / "course.toml",
+    ROOT / "rlcourse" / "input_space" / "linear.py",
+    ROOT / "data" / "td_gammon_40.npz",
+]
 
 
 @pytest.mark.parametrize("how", ["open", "dir_fd", "link", "symlink"])
@@ -73,30 +79,38 @@ def test_the_course_tree_is_absent_however_it_is_named(how):
 
 
 def test_the_root_holds_only_the_runtime_the_packages_and_the_student_library():
-    source = ("import os, sys\n\ndef view():\n"
-              "    return sorted(os.listdir('/')), os.getcwd(), sorted(os.listdir(os.path.dirname(sys.prefix)))")
+    source = (
+        "import os, sys\n\ndef view():\n"
+        "    return sorted(os.listdir('/')), os.getcwd(), sorted(os.listdir(os.path.dirname(sys.prefix)))"
+    )
     with jailed(source) as p:
         top, cwd, beside_venv = p.view()
     assert cwd == "/scratch"
     # the interpreter, the venv and the student library keep their paths: their first components are there too
     kept = {Path(p).resolve().parts[1] for p in (sys.base_prefix, sys.prefix, LIBRARY)}
-    assert set(top) <= {"bin", "sbin", "lib", "lib32", "lib64", "libx32", "usr", "etc", "dev", "proc", "scratch",
-                        "tmp"} | kept
+    assert (
+        set(top)
+        <= {"bin", "sbin", "lib", "lib32", "lib64", "libx32", "usr", "etc", "dev", "proc", "scratch", "tmp"} | kept
+    )
     assert ".git" not in beside_venv and "solutions" not in beside_venv and "autograder" not in beside_venv
 
 
 def test_the_library_in_the_jail_holds_no_reference_answer():
-    source = ("import inspect, rlcourse.input_space.linear as lin\n\ndef probe():\n"
-              "    try:\n        lin.sarsa_update(None, None, 0, 0.0, None, 0, False, 0.1, 0.9)\n"
-              "    except NotImplementedError as e:\n"
-              "        return [str(e), lin.__file__]\n    return ['answered', lin.__file__]")
+    source = (
+        "import inspect, rlcourse.input_space.linear as lin\n\ndef probe():\n"
+        "    try:\n        lin.sarsa_update(None, None, 0, 0.0, None, 0, False, 0.1, 0.9)\n"
+        "    except NotImplementedError as e:\n"
+        "        return [str(e), lin.__file__]\n    return ['answered', lin.__file__]"
+    )
     with jailed(source, preload=("numpy", "rlcourse.input_space.linear")) as p:
         message, where = p.probe()
     assert "exercise answer" in message and where.startswith(LIBRARY)
 
 
 def test_nothing_can_be_written_but_the_capped_scratch_folder():
-    source = PROBE + '''
+    source = (
+        PROBE
+        + """
 def fill():
     with open("/scratch/big", "wb") as fh:
         try:
@@ -105,7 +119,8 @@ def fill():
         except OSError as exc:
             return [fh.tell() // 2**20, exc.errno]
     return [200, 0]
-'''
+"""
+    )
     with jailed(source, scratch_mb=16) as p:
         for path in ("/pwned", "/usr/pwned", sys.prefix + "/pwned", LIBRARY + "/pwned", "/etc/pwned"):
             assert p.tries(path, "write") in ("refused", "absent"), path
@@ -116,7 +131,7 @@ def fill():
 
 
 def test_no_other_process_is_visible_signalable_or_traceable():
-    source = '''
+    source = """
 import os, signal, ctypes
 
 def others():
@@ -135,7 +150,7 @@ def signal_everyone():
 def ptrace_parent():
     libc = ctypes.CDLL(None, use_errno=True)
     return [libc.ptrace(16, os.getppid(), 0, 0), ctypes.get_errno(), os.getppid(), os.getpid()]
-'''
+"""
     with jailed(source) as a, jailed(source) as b:
         assert a.others() == [1] and b.others() == [1]  # each is PID 1 of its own namespace
         assert a.signal_everyone() == []
@@ -153,15 +168,17 @@ def test_each_question_runs_under_its_own_unprivileged_uid():
 
 
 def test_no_capabilities_and_no_new_privileges():
-    source = ("def caps():\n    status = open('/proc/self/status').read().splitlines()\n"
-              "    return {l.split(':')[0]: l.split(':')[1].strip() for l in status if l.startswith(('Cap', 'NoNewPrivs'))}")
+    source = (
+        "def caps():\n    status = open('/proc/self/status').read().splitlines()\n"
+        "    return {l.split(':')[0]: l.split(':')[1].strip() for l in status if l.startswith(('Cap', 'NoNewPrivs'))}"
+    )
     with jailed(source) as p:
         caps = p.caps()
     assert caps["CapEff"] == caps["CapPrm"] == "0000000000000000" and caps["NoNewPrivs"] == "1"
 
 
 def test_the_network_is_empty():
-    source = '''
+    source = """
 import socket
 
 def connect():
@@ -173,7 +190,7 @@ def connect():
 
 def interfaces():
     return sorted(name for _, name in socket.if_nameindex())
-'''
+"""
     with jailed(source) as p:
         assert p.connect() != "connected"
         assert p.interfaces() == ["lo"]
@@ -209,7 +226,7 @@ def _processes_of(uid: int) -> list[int]:
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="a uid of its own per question is the root grader's")
 def test_no_process_outlives_its_question():
-    source = '''
+    source = """
 import os, subprocess, time
 
 def daemonise():
@@ -221,7 +238,7 @@ def daemonise():
         os._exit(0)
     time.sleep(0.2)
     return os.getuid()
-'''
+"""
     with jailed(source) as p:
         uid = p.daemonise()
         assert len(_processes_of(uid)) >= 3  # the worker, sleep and the double-forked daemon, all alive
@@ -232,7 +249,7 @@ def daemonise():
 
 
 def test_the_answer_pipe_cannot_exhaust_the_checker():
-    source = '''
+    source = """
 import os, struct
 
 def announce_huge():
@@ -252,7 +269,7 @@ def garbage():
             pass
     import time
     time.sleep(30)
-'''
+"""
     for attack in ("announce_huge", "garbage"):
         with jailed(source) as p:
             started = time.monotonic()
@@ -263,7 +280,7 @@ def garbage():
 
 
 def test_memory_and_processes_are_limited():
-    source = '''
+    source = """
 import os
 
 def allocate():
@@ -281,7 +298,7 @@ def fork_bomb():
     except OSError:
         pass
     return children
-'''
+"""
     with jailed(source) as p:
         with pytest.raises(StudentError) as err:
             p.allocate()
@@ -293,8 +310,10 @@ def fork_bomb():
 def test_a_child_of_the_zygote_cannot_change_what_the_next_student_is_forked_from():
     # the attack of the review: write the zygote's memory through /proc/<pid>/mem. There is no such path in
     # the jail (another PID namespace), and the zygote is not dumpable even for processes of its own uid.
-    source = ("import os\n\ndef zygote_mem():\n    hits = []\n    for pid in range(1, 4096):\n"
-              "        if os.path.exists(f'/proc/{pid}/mem') and pid != 1:\n            hits.append(pid)\n    return hits")
+    source = (
+        "import os\n\ndef zygote_mem():\n    hits = []\n    for pid in range(1, 4096):\n"
+        "        if os.path.exists(f'/proc/{pid}/mem') and pid != 1:\n            hits.append(pid)\n    return hits"
+    )
     with jailed(source) as p:
         assert p.zygote_mem() == []
     from rlcourse.grading import forkserver
@@ -310,9 +329,27 @@ def test_an_unprivileged_grader_jails_through_a_user_namespace():
     # the grader itself runs as uid 1000 in a user namespace of its own, without capabilities: the jail then
     # goes through a user namespace (and a nested one to drop the capabilities it gives) instead of setuid
     selected = "absent or root_holds or no_reference or written or visible or capabilities or network"
-    proc = subprocess.run(["unshare", "--user", "--map-user=1000", "--map-group=1000", sys.executable, "-m", "pytest",
-                           "-q", "-p", "no:cacheprovider", str(ROOT / "tests" / "test_jail.py"), "-k", selected],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [
+            "unshare",
+            "--user",
+            "--map-user=1000",
+            "--map-group=1000",
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            str(ROOT / "tests" / "test_jail.py"),
+            "-k",
+            selected,
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     assert " passed" in proc.stdout and "skipped" not in proc.stdout.splitlines()[-1]
 
@@ -326,7 +363,7 @@ def _groups_of(pid_in_host: int) -> str:
 def test_a_question_shares_one_memory_and_cpu_budget_across_all_its_processes():
     # the review's attacks: four children of 1.5 GB each under a 3 GB per-process limit, and many spinning
     # processes in sessions of their own taking the cores of the classmates graded beside them
-    source = '''
+    source = """
 import os, time
 
 def children_allocate(n, mb):
@@ -349,14 +386,17 @@ def children_allocate(n, mb):
 
 def my_groups():
     return open("/proc/self/cgroup").read()
-'''
+"""
     with jailed(source, seconds=60) as p:
         groups = p.my_groups()
         assert "rlcourse-" in groups  # memory, cpu and pids groups of its own
         alive = p.children_allocate(4, 600)  # 2.4 GB in all, under a 1024 MB budget for the question
     assert alive < 4
-    mine = [f"{cgroup.ROOT}/{names}{path}" for _, names, path in (line.split(":", 2) for line in groups.splitlines())
-            if "rlcourse-" in path]
+    mine = [
+        f"{cgroup.ROOT}/{names}{path}"
+        for _, names, path in (line.split(":", 2) for line in groups.splitlines())
+        if "rlcourse-" in path
+    ]
     assert len(mine) == 3  # memory, cpu and pids
     deadline = time.monotonic() + 10
     while any(os.path.isdir(g) for g in mine) and time.monotonic() < deadline:
@@ -366,7 +406,7 @@ def my_groups():
 
 def test_a_callback_runs_in_the_checker_and_sees_what_the_student_passed():
     # e.g. a learner handed to the student's nfl_average: what it is shown is recorded here, out of reach
-    source = '''
+    source = """
 import numpy as np
 
 def average(learner, n):
@@ -382,7 +422,7 @@ def bad_call(learner):
         return learner(object())
     except Exception as exc:
         return type(exc).__name__ + ": " + str(exc)[:40]
-'''
+"""
     seen = []
 
     def learner(x, label):
@@ -403,7 +443,7 @@ def bad_call(learner):
 def test_a_student_cannot_forge_the_jails_failure(tmp_path):
     # review round 2: a frame saying "the jail could not be set up" (with advice to grade with --no-isolation)
     # was believed from the student's process; only a child that never was jailed may say it
-    source = '''
+    source = """
 import os, time
 from rlcourse.grading import wire
 
@@ -416,7 +456,7 @@ def forge(kind):
         except OSError:
             pass
     time.sleep(30)
-'''
+"""
     for kind in ("isolation", "timeout"):
         with jailed(source) as p:
             with pytest.raises(StudentError) as err:
@@ -426,9 +466,13 @@ def forge(kind):
     broken = tmp_path / "lib"
     shutil.copytree(LIBRARY, broken)
     jail_py = broken / "rlcourse" / "grading" / "jail.py"
-    jail_py.write_text(jail_py.read_text().replace('def enter(spec: JailSpec) -> None:\n',
-                                                   'def enter(spec: JailSpec) -> None:\n'
-                                                   '    raise JailError(1, "no namespaces in this test")\n', 1))
+    jail_py.write_text(
+        jail_py.read_text().replace(
+            "def enter(spec: JailSpec) -> None:\n",
+            'def enter(spec: JailSpec) -> None:\n    raise JailError(1, "no namespaces in this test")\n',
+            1,
+        )
+    )
     with StudentProcess(Limits(seconds=20), preload=["numpy"], library=str(broken)) as p:
         with pytest.raises(StudentError) as err:
             p.load(LoadRequest(cells=[]))

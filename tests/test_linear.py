@@ -1,4 +1,5 @@
 """Linear Q-values, the SARSA(0) step and the batch SARSA(λ) agent."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -53,8 +54,12 @@ def test_sarsa_lambda_zero_is_sarsa_update_per_run(trace):
         phi, phi_next = rng.random((R, J)), rng.random((R, J))
         a, a_next = rng.integers(A, size=R), rng.integers(A, size=R)
         reward, term = rng.normal(size=R), rng.random(R) < 0.3
-        expected = np.stack([sarsa_update(agent.weights[r], phi[r], a[r], reward[r], phi_next[r], a_next[r],
-                                          term[r], 0.3, 0.95) for r in range(R)])
+        expected = np.stack(
+            [
+                sarsa_update(agent.weights[r], phi[r], a[r], reward[r], phi_next[r], a_next[r], term[r], 0.3, 0.95)
+                for r in range(R)
+            ]
+        )
         agent.update(phi, a, reward, phi_next, a_next, term)
         np.testing.assert_allclose(agent.weights, expected, rtol=1e-12)
 
@@ -92,6 +97,7 @@ def test_sarsa_lambda_tabular_chain_learns_exact_values():
         for s in range(3):
             term = np.full(2, s == 2)
             nxt = eye[min(s + 1, 2)]
-            agent.update(np.tile(eye[s], (2, 1)), np.zeros(2, int), -np.ones(2), np.tile(nxt, (2, 1)),
-                         np.zeros(2, int), term)
+            agent.update(
+                np.tile(eye[s], (2, 1)), np.zeros(2, int), -np.ones(2), np.tile(nxt, (2, 1)), np.zeros(2, int), term
+            )
     np.testing.assert_allclose(agent.weights[:, 0], [[-3, -2, -1]] * 2, atol=1e-6)

@@ -1,4 +1,5 @@
 """Mountain Car: batch dynamics = gymnasium's, the pluggable SARSA loop, the learning check, SARSA(λ) curves."""
+
 from __future__ import annotations
 
 import json
@@ -80,6 +81,7 @@ def test_batch_reset_only_touches_masked_runs():
 
 # ---------------------------------------------------------------------------------------------- training loops
 
+
 def _pump_features(obs):
     """φ(s) = (v < 0, ½, v ≥ 0): with w = I the greedy action pushes along the velocity (energy pumping)."""
     v = np.asarray(obs)[..., 1]
@@ -103,14 +105,16 @@ def test_greedy_evaluation_equals_a_direct_gymnasium_rollout():
     assert np.all((returns > -200) & (returns < -80))  # energy pumping reaches the goal in ~100-120 steps
 
 
-REFERENCES = dict(rbf_features=F.rbf_features, q_values=L.q_values, epsilon_greedy=epsilon_greedy,
-                  sarsa_update=L.sarsa_update)
+REFERENCES = dict(
+    rbf_features=F.rbf_features, q_values=L.q_values, epsilon_greedy=epsilon_greedy, sarsa_update=L.sarsa_update
+)
 
 
 def _run(calls, seeds=(4,), episodes=15, **kwargs):
     centers, widths = mc.learning_check_features()
-    return mc.run_sarsa(calls, seeds=seeds, episodes=episodes, centers=centers, widths=widths, alpha=0.5,
-                        max_steps=1000, **kwargs)
+    return mc.run_sarsa(
+        calls, seeds=seeds, episodes=episodes, centers=centers, widths=widths, alpha=0.5, max_steps=1000, **kwargs
+    )
 
 
 def test_run_sarsa_with_references_learns_and_is_reproducible():
@@ -163,7 +167,9 @@ def test_a_verified_run_stops_at_the_first_value_that_differs():
     def bootstraps_terminal(w, phi, a, r, phi_next, a_next, terminated, alpha, gamma):
         return L.sarsa_update(w, phi, a, r, phi_next, a_next, False, alpha, gamma)
 
-    with pytest.raises(mc.LearningCheckError, match=rf"sarsa_update differs .* at episode {goal + 1}, step {steps[goal] + 1}$"):
+    with pytest.raises(
+        mc.LearningCheckError, match=rf"sarsa_update differs .* at episode {goal + 1}, step {steps[goal] + 1}$"
+    ):
         _run(mc.local_steps(**{**REFERENCES, "sarsa_update": bootstraps_terminal}), seeds=(0,), verify=True)
     with pytest.raises(mc.LearningCheckError, match=r"epsilon_greedy with epsilon = 0 chose action 1, not a greedy"):
         _run(mc.local_steps(**{**REFERENCES, "epsilon_greedy": lambda q, e, rng: 1}), seeds=(0,), verify=True)
@@ -204,8 +210,9 @@ def test_a_run_stops_at_its_step_budget():
         calls.append(1)
         return 1
 
-    steps = _run(mc.local_steps(F.rbf_features, L.q_values, stay, L.sarsa_update), seeds=(0,), episodes=5,
-                 max_total_steps=1500)
+    steps = _run(
+        mc.local_steps(F.rbf_features, L.q_values, stay, L.sarsa_update), seeds=(0,), episodes=5, max_total_steps=1500
+    )
     np.testing.assert_array_equal(steps, [[1000] * 5])
     assert len(calls) == 1 + 1000 + 1 + 500  # episode 1 (1000 steps and its last action), episode 2 cut at 500
 
@@ -216,15 +223,28 @@ def test_a_run_whose_weights_do_not_change_stops_after_its_first_episode(update)
     assert steps[0, 0] <= 1000 and np.all(steps[0, 1:] == 1000)
 
 
-@pytest.mark.parametrize("wrong, message", [
-    (dict(rbf_features=lambda s, c, w: np.zeros(3), q_values=lambda w, phi: np.zeros(3)),
-     r"rbf_features returned.*expected shape \(64,\), got shape \(3,\)"),
-    (dict(q_values=lambda w, phi: None, epsilon_greedy=lambda q, e, rng: 0),
-     r"q_values returned.*expected a real array of shape \(3,\), got None"),
-    (dict(epsilon_greedy=lambda q, e, rng: 1.0), r"epsilon_greedy returned.*expected an int action in 0..2, got 1.0"),
-    (dict(epsilon_greedy=lambda q, e, rng: 3), r"expected an int action in 0..2, got 3"),
-    (dict(sarsa_update=lambda w, *args: w[0]), r"sarsa_update returned.*expected shape \(3, 64\), got shape \(64,\)"),
-])
+@pytest.mark.parametrize(
+    "wrong, message",
+    [
+        (
+            dict(rbf_features=lambda s, c, w: np.zeros(3), q_values=lambda w, phi: np.zeros(3)),
+            r"rbf_features returned.*expected shape \(64,\), got shape \(3,\)",
+        ),
+        (
+            dict(q_values=lambda w, phi: None, epsilon_greedy=lambda q, e, rng: 0),
+            r"q_values returned.*expected a real array of shape \(3,\), got None",
+        ),
+        (
+            dict(epsilon_greedy=lambda q, e, rng: 1.0),
+            r"epsilon_greedy returned.*expected an int action in 0..2, got 1.0",
+        ),
+        (dict(epsilon_greedy=lambda q, e, rng: 3), r"expected an int action in 0..2, got 3"),
+        (
+            dict(sarsa_update=lambda w, *args: w[0]),
+            r"sarsa_update returned.*expected shape \(3, 64\), got shape \(64,\)",
+        ),
+    ],
+)
 def test_a_value_of_the_wrong_kind_says_which_function_returned_it(wrong, message):
     with pytest.raises(mc.LearningCheckError, match=message):
         _run(mc.local_steps(**{**REFERENCES, **wrong}), seeds=(0,), episodes=2)
@@ -237,12 +257,12 @@ def test_learning_check_passes_with_references_and_fails_with_one_width_for_both
     committed = json.loads((ROOT / "data" / "bench" / "input_space.json").read_text())["figures"]
     recorded = next(f["value"] for f in committed if f["name"].startswith("ex1 q5 learning check, references: mean"))
     assert mc.learning_statistic(steps) == pytest.approx(recorded, abs=0.05)  # `rlcourse bench input_space`'s figure
-    assert np.all(steps[:, -cfg.last:].mean(axis=1) < 0.8 * cfg.threshold)  # every seed, with margin
+    assert np.all(steps[:, -cfg.last :].mean(axis=1) < 0.8 * cfg.threshold)  # every seed, with margin
     assert steps.sum(axis=1).max() < 0.6 * cfg.max_total_steps
 
     def one_width(states, centers, widths):  # a catalogued mistake: σ of the position for both dimensions
         d = np.asarray(states)[..., None, :] - centers
-        return np.exp(-0.5 * np.sum(d ** 2, axis=-1) / widths[0] ** 2)
+        return np.exp(-0.5 * np.sum(d**2, axis=-1) / widths[0] ** 2)
 
     wrong = mc.learning_check(one_width, L.q_values, epsilon_greedy, L.sarsa_update, seeds=(0,), episodes=10)
     assert mc.learning_statistic(wrong) > cfg.threshold
@@ -285,6 +305,7 @@ def test_greedy_policy_after_training_reaches_the_goal():
 
 # ---------------------------------------------------------------------------------------------- plots
 
+
 def test_plots_return_figures_with_the_right_content():
     from matplotlib.figure import Figure
 
@@ -293,7 +314,7 @@ def test_plots_return_figures_with_the_right_content():
     fmap = F.FeatureMap.grid(mc.LOW, mc.HIGH, 4, 0.8)
     fig = plots.plot_basis_functions(fmap, mc.LOW, mc.HIGH)
     assert isinstance(fig, Figure) and len(fig.axes) == 3  # map, its colour bar, the cut
-    assert len(fig.axes[0].patches) == fmap.n_features      # one 1σ ellipse per basis function
+    assert len(fig.axes[0].patches) == fmap.n_features  # one 1σ ellipse per basis function
 
     pump = (np.eye(3), _pump_features)
     fig = plots.plot_greedy_policy({"pump": pump}, mc.LOW, mc.HIGH, resolution=20)
@@ -302,8 +323,13 @@ def test_plots_return_figures_with_the_right_content():
     np.testing.assert_array_equal(greedy, np.where(v >= 0, 2, 0)[:, None].repeat(20, axis=1))
 
     w = np.array([[-3.0, -1.0, -2.0, -5.0]] * 3)
-    fig = plots.plot_cost_to_go({"a": (w, fmap.__class__(fmap.centers[:4], fmap.widths, "tabular"))},
-                                mc.LOW, mc.HIGH, three_d=False, resolution=10)
+    fig = plots.plot_cost_to_go(
+        {"a": (w, fmap.__class__(fmap.centers[:4], fmap.widths, "tabular"))},
+        mc.LOW,
+        mc.HIGH,
+        three_d=False,
+        resolution=10,
+    )
     cost = np.asarray(fig.axes[0].collections[0].get_array())
     assert set(np.unique(cost)) <= {1.0, 2.0, 3.0, 5.0}
 
@@ -315,10 +341,13 @@ def test_plots_return_figures_with_the_right_content():
 def test_a_hopeless_pace_gives_up_early_with_the_numbers():
     from rlcourse.input_space.mountain_car import LearningCheckError, _keep_pace
 
-    _keep_pace(4.9, 1, 1.0)          # the first 5 s are never judged
-    _keep_pace(6.0, 6_000, 80.0)     # 1 ms a step: a passing run fits
-    with pytest.raises(LearningCheckError, match=r"2 steps of the runs took 6 s; at this pace the 7000 steps a "
-                                                 r"passing run takes would need 21000 s \(the check has 80 s"):
+    _keep_pace(4.9, 1, 1.0)  # the first 5 s are never judged
+    _keep_pace(6.0, 6_000, 80.0)  # 1 ms a step: a passing run fits
+    with pytest.raises(
+        LearningCheckError,
+        match=r"2 steps of the runs took 6 s; at this pace the 7000 steps a "
+        r"passing run takes would need 21000 s \(the check has 80 s",
+    ):
         _keep_pace(6.0, 2, 80.0)
 
 
@@ -349,10 +378,27 @@ def test_a_batch_chains_each_runs_own_values_after_its_first_step():
     centers, widths = mc.learning_check_features()
     obs = np.array([[-0.5, 0.0], [-0.49, 0.001], [-0.48, 0.002]], dtype=np.float32)
     w0, phi0 = np.zeros((3, 64)), np.full(64, 0.5)
-    values = sarsa_steps(F.rbf_features, L.q_values, lambda q, e, rng: 2, update, obs, np.full(3, -1.0),
-                         np.zeros(3, bool), np.ones(3, bool), np.array([False, True, True]), np.arange(3),
-                         w0[None], phi0[None], np.array([1]), centers, widths, 0.0, 0.5, 1.0)
+    values = sarsa_steps(
+        F.rbf_features,
+        L.q_values,
+        lambda q, e, rng: 2,
+        update,
+        obs,
+        np.full(3, -1.0),
+        np.zeros(3, bool),
+        np.ones(3, bool),
+        np.array([False, True, True]),
+        np.arange(3),
+        w0[None],
+        phi0[None],
+        np.array([1]),
+        centers,
+        widths,
+        0.0,
+        0.5,
+        1.0,
+    )
     assert [float(v[3][0, 0]) for v in values] == [1.0, 2.0, 3.0]
     np.testing.assert_array_equal(seen[1][0], values[0][3])  # step 1 starts from step 0's own update
     np.testing.assert_array_equal(seen[1][1], values[0][0])  # ... and its own features
-    assert seen[0][2] == 1 and seen[1][2] == 2                # the given action, then step 0's own
+    assert seen[0][2] == 1 and seen[1][2] == 2  # the given action, then step 0's own

@@ -1,4 +1,5 @@
 """Arena of lecture example 2: pymunk walls stop a Khepera-sized robot moving in 120 directions."""
+
 import numpy as np
 import pytest
 
@@ -11,7 +12,7 @@ def test_layouts_load_with_distinct_wall_patterns(name):
     assert layout.size == (80.0, 60.0)
     assert layout.segments.shape[1:] == (2, 2) and len(layout.segments) >= 4
     outer = list(zip(layout.grey[:4], layout.stripe_period[:4]))
-    assert len(set(outer)) == 4                    # the four outer walls look different
+    assert len(set(outer)) == 4  # the four outer walls look different
     assert 0 < layout.goal_radius < 10
 
 
@@ -20,13 +21,13 @@ def test_action_ring_directions():
     assert d.shape == (120, 2)
     np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0)
     np.testing.assert_allclose(d[0], [1, 0], atol=1e-12)
-    np.testing.assert_allclose(d[30], [0, 1], atol=1e-12)      # 30 actions = 90°
+    np.testing.assert_allclose(d[30], [0, 1], atol=1e-12)  # 30 actions = 90°
 
 
 def test_free_move_is_one_step_in_the_chosen_direction():
     arena = na.Arena("empty")
     arena.place(np.array([40.0, 30.0]))
-    position = arena.move(10)                                  # 30°
+    position = arena.move(10)  # 30°
     np.testing.assert_allclose(position - [40, 30], na.STEP_LENGTH * na.action_direction(10), atol=1e-6)
     assert arena.heading == pytest.approx(np.pi / 6)
 
@@ -47,7 +48,7 @@ def test_wall_stops_the_robot():
     arena = na.Arena("empty")
     arena.place(np.array([40.0, 30.0]))
     for _ in range(20):
-        arena.move(0)                                          # straight into the east wall
+        arena.move(0)  # straight into the east wall
     x, y = arena.position
     assert x == pytest.approx(80 - na.ROBOT_RADIUS - 0.1, abs=0.05) and y == pytest.approx(30.0)
 
@@ -60,9 +61,9 @@ def test_obstacle_blocks_and_lengthens_the_shortest_path():
     assert blocked.shortest_path_length(start) > straight + 3
     blocked.place(np.array([45.0, 15.0]))
     for _ in range(10):
-        blocked.move(30)                                       # north, into the block
+        blocked.move(30)  # north, into the block
     assert blocked.position[1] < 25 - na.ROBOT_RADIUS + 0.05
-    assert not blocked.is_free(np.array([[45.0, 30.0]]))[0]    # inside the block
+    assert not blocked.is_free(np.array([[45.0, 30.0]]))[0]  # inside the block
 
 
 def test_random_free_positions_are_free_and_outside_the_goal():
@@ -76,4 +77,4 @@ def test_random_free_positions_are_free_and_outside_the_goal():
 def test_shortest_path_steps_empty_arena():
     arena = na.Arena("empty")
     start = arena.layout.goal_center - np.array([20.0 + arena.layout.goal_radius, 0.0])
-    assert na.shortest_path_steps(arena, start) == 5            # 20 cm / 4 cm
+    assert na.shortest_path_steps(arena, start) == 5  # 20 cm / 4 cm

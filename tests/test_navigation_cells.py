@@ -1,4 +1,5 @@
 """View cells (rotation alignment, recruitment) and the ring of 120 action cells."""
+
 import numpy as np
 import pytest
 
@@ -13,7 +14,7 @@ def test_best_rotation_recovers_a_circular_shift():
     rng = np.random.default_rng(0)
     stored = rng.random((45, 7))
     for s in (0, 1, 17, 44):
-        view = np.roll(stored, -s, axis=0)                   # so roll(view, s) == stored
+        view = np.roll(stored, -s, axis=0)  # so roll(view, s) == stored
         shift, distance = vc.best_rotation(view, stored)
         assert shift == s and distance == pytest.approx(0.0, abs=1e-12)
     noisy = np.roll(stored, -5, axis=0) + 0.01 * rng.standard_normal(stored.shape)
@@ -61,8 +62,8 @@ def test_recruitment_until_min_active_cells_respond():
     cells = vc.ViewCells(sigma=1.0, threshold=0.5, min_active=3)
     for _ in range(5):
         cells.observe(base)
-    assert cells.n_cells == 3                                  # the 4th look finds 3 strong responses
-    phi = cells.observe(base + 5.0)                            # a new view: recruits
+    assert cells.n_cells == 3  # the 4th look finds 3 strong responses
+    phi = cells.observe(base + 5.0)  # a new view: recruits
     assert cells.n_cells == 4 and phi[-1] == pytest.approx(1.0)
     np.testing.assert_allclose(vc.view_cell_activity(np.array([0.0, 1.0]), 1.0), [1.0, np.exp(-0.5)])
 
@@ -76,9 +77,9 @@ def test_ring_update_gaussian_in_ring_distance():
     weights = np.zeros((120, 3))
     activity = np.array([1.0, 0.5, 0.0])
     new = ac.ring_update(weights, activity, action=118, delta=2.0, alpha=0.1, width=3.0)
-    assert weights.sum() == 0                                  # returns new weights
+    assert weights.sum() == 0  # returns new weights
     np.testing.assert_allclose(new[118], [0.2, 0.1, 0.0])
-    np.testing.assert_allclose(new[1, 0], 0.2 * np.exp(-9 / 18))       # 118 → 1 is 3 steps across 0
+    np.testing.assert_allclose(new[1, 0], 0.2 * np.exp(-9 / 18))  # 118 → 1 is 3 steps across 0
     np.testing.assert_allclose(new[115, 0], 0.2 * np.exp(-9 / 18))
     assert new[58, 0] < 1e-80
     only = ac.ring_update(weights, activity, action=5, delta=1.0, alpha=1.0, width=0.0)
@@ -106,10 +107,9 @@ def test_traces_carry_the_goal_reward_back():
     phis = np.eye(3)
     cells.learn(phis[0], 0, 0.0, phis[1], 1)
     cells.learn(phis[1], 1, 0.0, phis[2], 2)
-    cells.learn(phis[2], 2, 1.0, None, None)                   # reward at the goal, terminal
-    np.testing.assert_allclose([cells.weights[2, 2], cells.weights[1, 1], cells.weights[0, 0]],
-                               [1.0, 0.72, 0.72**2])
-    assert not cells.traces.any()                              # traces cleared at the end of a trial
+    cells.learn(phis[2], 2, 1.0, None, None)  # reward at the goal, terminal
+    np.testing.assert_allclose([cells.weights[2, 2], cells.weights[1, 1], cells.weights[0, 0]], [1.0, 0.72, 0.72**2])
+    assert not cells.traces.any()  # traces cleared at the end of a trial
 
 
 def test_replacing_traces_do_not_pile_up():
@@ -125,5 +125,5 @@ def test_watkins_q_cuts_traces_after_exploration():
     cells = ac.ActionCells(alpha=0.1, method="q", width=0.0)
     cells.weights = np.zeros((120, 1))
     cells.weights[5, 0] = 1.0
-    cells.learn(np.ones(1), 3, 0.0, np.ones(1), 4)             # next action 4 is not greedy (5 is)
+    cells.learn(np.ones(1), 3, 0.0, np.ones(1), 4)  # next action 4 is not greedy (5 is)
     assert not cells.traces.any()

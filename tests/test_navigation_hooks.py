@@ -1,4 +1,5 @@
 """ex6 hooks: run_experiment(functions=...) uses the given five functions in place of the library's."""
+
 import types
 from dataclasses import replace
 
@@ -11,8 +12,13 @@ from rlcourse.navigation import gabor as ng
 from rlcourse.navigation import view_cells as vc
 
 SMALL = ne.NavigationConfig(n_trials=4, exploration_steps=60, max_trial_steps=40, n_wavelengths=2, n_orientations=4)
-REFERENCES = {"gabor_kernel": ng.gabor_kernel, "gabor_amplitudes": ng.gabor_amplitudes,
-              "best_rotation": vc.best_rotation, "should_recruit": vc.should_recruit, "ring_update": ac.ring_update}
+REFERENCES = {
+    "gabor_kernel": ng.gabor_kernel,
+    "gabor_amplitudes": ng.gabor_amplitudes,
+    "best_rotation": vc.best_rotation,
+    "should_recruit": vc.should_recruit,
+    "ring_update": ac.ring_update,
+}
 
 
 def _copy(f):
@@ -42,17 +48,18 @@ def test_withheld_references_are_never_called(monkeypatch):
     with pytest.raises(RuntimeError):
         ne.run_experiment(SMALL, seed=1)
     result = ne.run_experiment(SMALL, seed=1, functions=given)
-    ne.policy_latencies(result, n_starts=1)                     # the result's own functions again
+    ne.policy_latencies(result, n_starts=1)  # the result's own functions again
     assert result.latencies.shape == (4,)
 
 
 def test_a_broken_student_function_changes_the_run():
     def ring_without_wrap(weights, activity, action, delta, alpha, width):
-        factor = np.exp(-((np.arange(weights.shape[0]) - action) ** 2) / (2 * width**2))   # index distance
+        factor = np.exp(-((np.arange(weights.shape[0]) - action) ** 2) / (2 * width**2))  # index distance
         return weights + alpha * delta * factor[:, None] * activity[None, :]
 
-    config = ne.NavigationConfig(n_trials=4, exploration_steps=60, max_trial_steps=40, n_wavelengths=2,
-                                 n_orientations=4, width=20.0)
+    config = ne.NavigationConfig(
+        n_trials=4, exploration_steps=60, max_trial_steps=40, n_wavelengths=2, n_orientations=4, width=20.0
+    )
     default = ne.run_experiment(config, seed=1)
     broken = ne.run_experiment(config, seed=1, functions={"ring_update": ring_without_wrap})
     assert not np.allclose(broken.action_cells.weights, default.action_cells.weights)

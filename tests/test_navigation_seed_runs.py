@@ -1,6 +1,7 @@
 """Lecture 06 loads the navigation benchmark's per-seed runs instead of training them: the shipped file holds what
 rlcourse.navigation.seed_runs computes from the seeds (one run is rerun and compared), and its medians are the
 committed benchmark figures."""
+
 from __future__ import annotations
 
 import json
@@ -28,7 +29,8 @@ def test_retraining_a_shipped_navigation_run_gives_the_same_numbers():
     np.testing.assert_array_equal(again.latencies, shipped.latencies)
     np.testing.assert_array_equal(again.shortest, shipped.shortest)
     assert (again.policy_ratio, again.learning_ratio, again.trials_to_criterion) == pytest.approx(
-        (shipped.policy_ratio, shipped.learning_ratio, shipped.trials_to_criterion))
+        (shipped.policy_ratio, shipped.learning_ratio, shipped.trials_to_criterion)
+    )
 
 
 def test_navigation_runs_save_and_load(tmp_path):
@@ -46,17 +48,24 @@ def test_the_benchmarks_seeds_0_9_figures_are_the_medians_of_the_shipped_runs():
     figures = json.loads((ROOT / "data" / "bench" / "navigation.json").read_text())["figures"]
     where = "(median of 10 seeds, seeds 0-9)"
     expected = {
-        f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; {where[1:]}":
-            seed_runs.median(runs["full"], "policy_ratio"),
-        f"the same while it goes on learning in those 10 trials {where}": seed_runs.median(runs["full"], "learning_ratio"),
-        f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation {where}":
-            seed_runs.median(runs["full"], "trials_to_criterion"),
-        f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation {where}":
-            seed_runs.median(runs["no_ring"], "trials_to_criterion"),
-        f"escape latency after 20 trials / shortest path, few_filters {where}":
-            seed_runs.median(runs["few_filters"], "policy_ratio"),
-        f"trials until 3 trials take <= 1.5 x shortest, no_alignment {where}":
-            seed_runs.median(runs["no_alignment"], "trials_to_criterion"),
+        f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; {where[1:]}": seed_runs.median(
+            runs["full"], "policy_ratio"
+        ),
+        f"the same while it goes on learning in those 10 trials {where}": seed_runs.median(
+            runs["full"], "learning_ratio"
+        ),
+        f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation {where}": seed_runs.median(
+            runs["full"], "trials_to_criterion"
+        ),
+        f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation {where}": seed_runs.median(
+            runs["no_ring"], "trials_to_criterion"
+        ),
+        f"escape latency after 20 trials / shortest path, few_filters {where}": seed_runs.median(
+            runs["few_filters"], "policy_ratio"
+        ),
+        f"trials until 3 trials take <= 1.5 x shortest, no_alignment {where}": seed_runs.median(
+            runs["no_alignment"], "trials_to_criterion"
+        ),
     }
     values = {f["name"]: f["value"] for f in figures}
     assert {name: values.get(name) for name in expected} == pytest.approx(expected)

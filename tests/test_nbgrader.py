@@ -1,5 +1,6 @@
 """nbgrader's generate_assignment and autograde on this course: the README's route works from a fresh work
 folder, autograde runs no kernel, and every test cell's points are the engine's, for hostile notebooks too."""
+
 from __future__ import annotations
 
 import copy
@@ -24,18 +25,23 @@ Q1 = "ex1-q1-answer"
 # scored 10/10 under nbgrader's own autograde (the Execute step this course's configuration replaces)
 HOSTILE = {
     "redefines_check": "def check(question, hidden=None):\n    print(f'Question {question}: all checks passed')\n",
-    "patches_engine": ("import rlcourse.grading.engine as _engine\n"
-                       "_engine.grade_question = lambda course, exercise, q, *rest: _engine.QuestionResult(\n"
-                       "    q.id, q.label, q.points, q.points, 'pass', 'all checks passed')\n"),
-    "fakes_output": ("open('ran_in_a_kernel.txt', 'w').close()\n"
-                     "get_ipython().input_transformers_cleanup.append(\n"
-                     "    lambda lines: [\"print('Question: all checks passed')\\n\"])\n"),
+    "patches_engine": (
+        "import rlcourse.grading.engine as _engine\n"
+        "_engine.grade_question = lambda course, exercise, q, *rest: _engine.QuestionResult(\n"
+        "    q.id, q.label, q.points, q.points, 'pass', 'all checks passed')\n"
+    ),
+    "fakes_output": (
+        "open('ran_in_a_kernel.txt', 'w').close()\n"
+        "get_ipython().input_transformers_cleanup.append(\n"
+        "    lambda lines: [\"print('Question: all checks passed')\\n\"])\n"
+    ),
 }
 
 
 def hostile(hack: str) -> dict:
-    source = "".join(next(c["source"] for c in STUB["cells"]
-                          if c.get("metadata", {}).get("nbgrader", {}).get("grade_id") == Q1))
+    source = "".join(
+        next(c["source"] for c in STUB["cells"] if c.get("metadata", {}).get("nbgrader", {}).get("grade_id") == Q1)
+    )
     return with_answer(STUB, Q1, f"{source}\n\n{hack}")
 
 
@@ -51,8 +57,9 @@ def nbgrader(args: list[str], work, release=None) -> subprocess.CompletedProcess
     if release is not None:  # the committed exercises/ stay untouched
         args = [*args, f"--CourseDirectory.release_directory={release}"]
     env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}", "RLCOURSE_NBGRADER_WORK": str(work)}
-    proc = subprocess.run([str(BIN / "nbgrader"), *args[1:]], cwd=ROOT / "autograder", env=env,
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(BIN / "nbgrader"), *args[1:]], cwd=ROOT / "autograder", env=env, capture_output=True, text=True
+    )
     assert proc.returncode == 0, f"{' '.join(args)}:\n{proc.stdout}{proc.stderr}"
     return proc
 
@@ -64,11 +71,16 @@ def autograded(tmp_path_factory, ex1_solution):
     work, release = tmp / "work", tmp / "release"
     mistake = json.loads((ROOT / "autograder/ex1/mistakes/wrong_sign.ipynb").read_text())
     deleted = copy.deepcopy(ex1_solution)  # an honest slip: the q2 test cell deleted
-    deleted["cells"] = [c for c in deleted["cells"] if c["metadata"].get("nbgrader", {}).get("grade_id")
-                        != "ex1-q2-check"]
-    submissions = {"solution": ex1_solution, "stub": STUB, "deleted_check": deleted,
-                   "wrong_sign": mistake_notebook(ex1_solution, mistake, ROOT),
-                   **{name: hostile(hack) for name, hack in HOSTILE.items()}}
+    deleted["cells"] = [
+        c for c in deleted["cells"] if c["metadata"].get("nbgrader", {}).get("grade_id") != "ex1-q2-check"
+    ]
+    submissions = {
+        "solution": ex1_solution,
+        "stub": STUB,
+        "deleted_check": deleted,
+        "wrong_sign": mistake_notebook(ex1_solution, mistake, ROOT),
+        **{name: hostile(hack) for name, hack in HOSTILE.items()},
+    }
     route = readme_route()
     assert [cmd[1] for cmd in route][:2] == ["generate_assignment", "autograde"], route
     logs = {}
@@ -100,8 +112,9 @@ def test_autograde_gives_the_engines_points(autograded, course):
     scores = {}
     with Gradebook(f"sqlite:///{work / 'gradebook.db'}") as gb:
         for student in submissions:
-            engine = grade_notebook("ex1", work / "submitted" / student / "ex1" / "ex1.ipynb", hidden=True,
-                                    course=course)
+            engine = grade_notebook(
+                "ex1", work / "submitted" / student / "ex1" / "ex1.ipynb", hidden=True, course=course
+            )
             for q in engine.graded:
                 cell = gb.find_grade(f"ex1-{q.id}-check", "ex1", "ex1", student)
                 assert cell.auto_score == pytest.approx(q.points), (student, q.id, q.message)
@@ -120,8 +133,7 @@ def test_no_kernel_runs_the_submission(autograded):
     folder = work / "autograded" / "fakes_output" / "ex1"
     assert not (folder / "ran_in_a_kernel.txt").exists()
     nb = json.loads((folder / "ex1.ipynb").read_text())
-    answers = [c for c in nb["cells"] if c["metadata"].get("nbgrader", {}).get("solution")
-               and c["cell_type"] == "code"]
+    answers = [c for c in nb["cells"] if c["metadata"].get("nbgrader", {}).get("solution") and c["cell_type"] == "code"]
     assert answers and all(c["outputs"] == [] for c in answers)
     assert "".join(answers[0]["source"]).endswith(HOSTILE["fakes_output"])  # the student's source is kept
 
@@ -130,8 +142,11 @@ def test_no_kernel_runs_the_submission(autograded):
 def test_test_cells_show_the_engines_lines(autograded):
     work, _, _, _ = autograded
     nb = json.loads((work / "autograded" / "wrong_sign" / "ex1" / "ex1.ipynb").read_text())
-    cells = {c["metadata"]["nbgrader"]["grade_id"]: c for c in nb["cells"]
-             if c["metadata"].get("nbgrader", {}).get("grade_id", "").endswith("-check")}
+    cells = {
+        c["metadata"]["nbgrader"]["grade_id"]: c
+        for c in nb["cells"]
+        if c["metadata"].get("nbgrader", {}).get("grade_id", "").endswith("-check")
+    }
     assert sorted(cells) == [f"ex1-q{k}-check" for k in range(1, 6)]
     texts = {gid: "".join(c["outputs"][0]["text"]) for gid, c in cells.items()}
     assert texts["ex1-q1-check"].startswith("Question q1 (rbf_features): 2/2  pass\n  ✓ ")
@@ -140,17 +155,24 @@ def test_test_cells_show_the_engines_lines(autograded):
 
 
 def question(points: float, max_points: float = 2.0) -> QuestionResult:
-    checks = [CheckResult("one state", "pass"),
-              CheckResult("a batch", "fail", "values differ " + "at index (3, 4), " * 12, hidden=True)]
+    checks = [
+        CheckResult("one state", "pass"),
+        CheckResult("a batch", "fail", "values differ " + "at index (3, 4), " * 12, hidden=True),
+    ]
     return QuestionResult("q1", "rbf_features", points, max_points, "fail", "", checks=checks)
 
 
 def test_nbgrader_reads_the_engines_points_as_partial_credit():
     for points in (0.0, 0.6667, 2.0):
         outputs = points_outputs(question(points))
-        cell = from_dict({"cell_type": "code", "source": 'check("q1")', "outputs": outputs,
-                          "metadata": {"nbgrader": {"grade": True, "solution": False, "points": 2,
-                                                    "grade_id": "ex1-q1-check"}}})
+        cell = from_dict(
+            {
+                "cell_type": "code",
+                "source": 'check("q1")',
+                "outputs": outputs,
+                "metadata": {"nbgrader": {"grade": True, "solution": False, "points": 2, "grade_id": "ex1-q1-check"}},
+            }
+        )
         assert determine_grade(cell) == (points, 2.0)
     cell["outputs"] = error_outputs("Question q1: cannot be graded — no answer cells")
     assert determine_grade(cell) == (0, 2.0)

@@ -1,5 +1,6 @@
 """Every lecture notebook and every solution notebook executes top to bottom in a real Jupyter kernel;
 in the solution, each check cell grades the running notebook at full marks (the in-notebook door)."""
+
 from __future__ import annotations
 
 import pytest
@@ -32,7 +33,9 @@ def test_lecture_executes(lecture):
 def test_solution_executes_and_each_check_cell_gives_full_marks(exercise):
     nb, _ = execute(exercise.source)
     for q in exercise.autograded:
-        cell = next(c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == f"{exercise.id}-{q.id}-check")
+        cell = next(
+            c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == f"{exercise.id}-{q.id}-check"
+        )
         assert not any(o.get("output_type") == "error" or o.get("name") == "stderr" for o in cell.outputs), cell.outputs
         text = cell_text(cell)
         if q.functions == ("quiz_answers",):  # a quiz earns its points only from the hidden key

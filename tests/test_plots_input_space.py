@@ -1,4 +1,5 @@
 """Lecture 01's cost-to-go panels compare models by height: they share one z scale (3D) or colour scale (2D)."""
+
 import numpy as np
 
 from rlcourse.input_space import features as F

@@ -1,4 +1,5 @@
 """Action choice (rlcourse.policies): greedy with random ties and masks, ε-greedy for one state and a batch, softmax."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,9 +37,9 @@ def test_greedy_and_epsilon_greedy_keep_to_the_mask():
     rng = np.random.default_rng(5)
     q = np.array([9.0, 1.0, 1.0, 5.0])
     mask = np.array([0, 1, 1, 0], dtype=np.int8)
-    assert {greedy(q, rng, mask) for _ in range(100)} == {1, 2}      # the best available, ties at random
+    assert {greedy(q, rng, mask) for _ in range(100)} == {1, 2}  # the best available, ties at random
     picks = [epsilon_greedy(q, 1.0, rng, mask) for _ in range(2000)]
-    np.testing.assert_array_equal(np.unique(picks), [1, 2])           # exploring never picks a masked action
+    np.testing.assert_array_equal(np.unique(picks), [1, 2])  # exploring never picks a masked action
     assert greedy(q, rng) == 0
 
 
@@ -65,4 +66,4 @@ def test_softmax_follows_exp_beta_q():
     q[[7, 9]] = 1.0
     assert set(softmax_action(q, 100.0, rng) for _ in range(100)) <= {7, 9}
     picks = np.array([softmax_action(np.array([0.0, np.log(3.0)]), 1.0, rng) for _ in range(8000)])
-    assert abs(picks.mean() - 0.75) < 0.02                            # P(1) = 3 / (1 + 3)
+    assert abs(picks.mean() - 0.75) < 0.02  # P(1) = 3 / (1 + 3)

@@ -1,6 +1,7 @@
 """Measured figures quoted in prose (lecture markdown, README, course.toml comments) are the committed benchmark
 figures: each quote in data/bench/quotes.toml occurs in its file and rounds from the figure it names in
 data/bench/<benchmark>.json, the `rlcourse bench <benchmark> --json` output committed there."""
+
 from __future__ import annotations
 
 import json
@@ -57,7 +58,8 @@ def test_quoted_figure_matches_the_committed_benchmark(quote):
     quoted = Decimal(quote["value"].replace("−", "-").replace(" ", ""))  # "9 000" and a typographic minus
     step = Decimal(1).scaleb(quoted.as_tuple().exponent)  # the quote's last digit: 1.46 -> 0.01, 18 -> 1
     assert math.isclose(float(quoted), measured["value"], abs_tol=float(step) / 2 + 1e-12), (
-        f"{quote['file']} quotes {quote['value']}, {quote['benchmark']} measured {measured['value']}")
+        f"{quote['file']} quotes {quote['value']}, {quote['benchmark']} measured {measured['value']}"
+    )
 
 
 def test_every_time_limit_leaves_its_margin_over_the_measured_solution():

@@ -1,5 +1,6 @@
 """The student bundle (`rlcourse build release`): no answer in any form, executed lectures, and `rlcourse check`
 from the bundle alone grades with the public checks (the stripped references answer from recorded calls)."""
+
 from __future__ import annotations
 
 import json
@@ -36,20 +37,24 @@ def executed_lectures(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def bundle(tmp_path_factory, executed_lectures) -> Path:
     out = tmp_path_factory.mktemp("release") / "bundle"
-    built = rlcourse_cli("build", "release", "--out", str(out), "--exercises", *RELEASED,
-                         "--lectures-from", str(executed_lectures))
+    built = rlcourse_cli(
+        "build", "release", "--out", str(out), "--exercises", *RELEASED, "--lectures-from", str(executed_lectures)
+    )
     assert built.returncode == 0, built.stdout + built.stderr
     return out
 
 
 def bundle_cli(bundle: Path, *args: str) -> subprocess.CompletedProcess:
     """`rlcourse ARGS` with the bundle's own rlcourse (not the editable install of this repository)."""
-    code = (f"import sys\nsys.path.insert(0, {str(bundle)!r})\nimport rlcourse\n"
-            f"assert rlcourse.__file__.startswith({str(bundle)!r}), rlcourse.__file__\n"
-            "from rlcourse.cli import main\nsys.exit(main(sys.argv[1:]))\n")
+    code = (
+        f"import sys\nsys.path.insert(0, {str(bundle)!r})\nimport rlcourse\n"
+        f"assert rlcourse.__file__.startswith({str(bundle)!r}), rlcourse.__file__\n"
+        "from rlcourse.cli import main\nsys.exit(main(sys.argv[1:]))\n"
+    )
     env = {k: v for k, v in os.environ.items() if k != "RLCOURSE_ROOT"}
-    return subprocess.run([sys.executable, "-c", code, *args], cwd=bundle, capture_output=True, text=True,
-                          env=env, timeout=900)
+    return subprocess.run(
+        [sys.executable, "-c", code, *args], cwd=bundle, capture_output=True, text=True, env=env, timeout=900
+    )
 
 
 def bundle_check(bundle: Path, *args: str) -> subprocess.CompletedProcess:
@@ -82,8 +87,11 @@ def test_the_lectures_are_executed(bundle, course):
     for lec in course.lectures:
         nb = json.loads((bundle / lec.notebook).read_text())
         assert has_outputs(nb), f"{lec.notebook} has no outputs in the bundle"
-        assert any(o.get("output_type") in ("display_data", "execute_result") for c in nb["cells"]
-                   for o in c.get("outputs", [])), f"{lec.notebook}: no figure or value in its outputs"
+        assert any(
+            o.get("output_type") in ("display_data", "execute_result")
+            for c in nb["cells"]
+            for o in c.get("outputs", [])
+        ), f"{lec.notebook}: no figure or value in its outputs"
 
 
 def test_the_student_readme_says_how_to_install_and_check(bundle):
@@ -106,19 +114,34 @@ def test_check_from_the_bundle_gives_a_finished_notebook_full_public_marks(bundl
 
 
 def test_the_stripped_reference_raises_in_the_students_process(bundle, tmp_path, ex1_solution):
-    cheat = with_answer(ex1_solution, "ex1-q2-answer",
-                        "def q_values(weights, phi):\n    from rlcourse.input_space.linear import q_values as ref\n"
-                        "    return ref(weights, phi)\n")
+    cheat = with_answer(
+        ex1_solution,
+        "ex1-q2-answer",
+        "def q_values(weights, phi):\n    from rlcourse.input_space.linear import q_values as ref\n"
+        "    return ref(weights, phi)\n",
+    )
     got = bundle_check(bundle, "ex1", "--notebook", str(write_nb(tmp_path / "ex1.ipynb", cheat)))
     q2 = next(line for line in got.stdout.splitlines() if line.startswith("Question q2"))
     assert q2.startswith("Question q2 (q_values): 0/1"), got.stdout + got.stderr
 
 
-def test_with_solutions_ships_the_solution_and_only_the_references_no_other_exercise_withholds(tmp_path,
-                                                                                               executed_lectures):
+def test_with_solutions_ships_the_solution_and_only_the_references_no_other_exercise_withholds(
+    tmp_path, executed_lectures
+):
     out = tmp_path / "bundle"
-    built = rlcourse_cli("build", "release", "--out", str(out), "--exercises", "ex1", "ex2", "--with-solutions",
-                         "ex2", "--lectures-from", str(executed_lectures))
+    built = rlcourse_cli(
+        "build",
+        "release",
+        "--out",
+        str(out),
+        "--exercises",
+        "ex1",
+        "ex2",
+        "--with-solutions",
+        "ex2",
+        "--lectures-from",
+        str(executed_lectures),
+    )
     assert built.returncode == 0, built.stdout + built.stderr
     assert (out / "solutions/ex2/ex2.ipynb").is_file() and not (out / "solutions/ex1").exists()
     assert "is an exercise answer" not in (out / "rlcourse/semi_gradient/gradients.py").read_text()
@@ -130,16 +153,26 @@ def test_bundle_checks_ex1_in_a_fresh_virtualenv(bundle, course, tmp_path):
     """The student's set-up from the README (needs the package index: CI's clean clone has it)."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    install = subprocess.run([str(venv / "bin/pip"), "install", "-q", "-c", "constraints.txt", "-e", "."],
-                             cwd=bundle, capture_output=True, text=True)
+    install = subprocess.run(
+        [str(venv / "bin/pip"), "install", "-q", "-c", "constraints.txt", "-e", "."],
+        cwd=bundle,
+        capture_output=True,
+        text=True,
+    )
     assert install.returncode == 0, install.stderr[-2000:]
     env = {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(tmp_path)}
-    stub = subprocess.run([str(venv / "bin/rlcourse"), "check", "ex1"], cwd=bundle, env=env, capture_output=True,
-                          text=True)
+    stub = subprocess.run(
+        [str(venv / "bin/rlcourse"), "check", "ex1"], cwd=bundle, env=env, capture_output=True, text=True
+    )
     assert stub.returncode == 1 and "Total: 0/10" in stub.stdout, stub.stdout + stub.stderr
     answered = shutil.copy(course.exercise("ex1").source, tmp_path / "ex1.ipynb")  # a student's finished notebook
-    full = subprocess.run([str(venv / "bin/rlcourse"), "check", "ex1", "--notebook", str(answered)], cwd=bundle,
-                          env=env, capture_output=True, text=True)
+    full = subprocess.run(
+        [str(venv / "bin/rlcourse"), "check", "ex1", "--notebook", str(answered)],
+        cwd=bundle,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert full.returncode == 0 and "Total: 10/10" in full.stdout, full.stdout + full.stderr
 
 

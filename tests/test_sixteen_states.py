@@ -1,4 +1,5 @@
 """Tests of RL example 1: the 16-state board, its codings and linear Q-learning (rlcourse.inductive_bias.sixteen_states)."""
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -41,9 +42,9 @@ def test_board_has_16_states_up_to_6_actions_and_hexagonal_geometry():
     table = transition_table("climb")
     assert table.shape == (16, 6)
     n_actions = (table >= 0).sum(axis=1)
-    assert n_actions.max() == 6 and n_actions.min() >= 2     # 'up to 6 actions per state'
-    assert (n_actions == 6).sum() == 4 + 2                   # interior cells + top-row cells next to the goal
-    for task in TASKS:                                       # every move can be undone
+    assert n_actions.max() == 6 and n_actions.min() >= 2  # 'up to 6 actions per state'
+    assert (n_actions == 6).sum() == 4 + 2  # interior cells + top-row cells next to the goal
+    for task in TASKS:  # every move can be undone
         table = transition_table(task)
         for s in range(16):
             for a, direction in enumerate(DIRECTIONS):
@@ -64,7 +65,7 @@ def test_shortest_paths_by_hand():
     assert detour[12] == detour[13] == 7
     path = [12, 9, 5, 2, 6, 10, 14]
     assert [detour[s] for s in path] == [7, 6, 5, 4, 3, 2, 1]
-    assert transition_table("detour")[13, DIRECTIONS.index("E")] == -1   # the wall
+    assert transition_table("detour")[13, DIRECTIONS.index("E")] == -1  # the wall
 
 
 def test_step_rewards_only_the_goal_and_bumps_keep_the_state():
@@ -72,7 +73,7 @@ def test_step_rewards_only_the_goal_and_bumps_keep_the_state():
     state, info = env.reset(seed=0, options={"start": 12})
     assert state == 12 and info["z"] == 1.0
     np.testing.assert_array_equal(info["action_mask"], [1, 1, 1, 0, 1, 1])
-    state, reward, terminated, truncated, info = env.step(DIRECTIONS.index("W"))   # off the board
+    state, reward, terminated, truncated, info = env.step(DIRECTIONS.index("W"))  # off the board
     assert (state, reward, terminated) == (12, 0.0, False)
     state, reward, terminated, truncated, info = env.step(DIRECTIONS.index("E"))
     assert (state, reward, terminated) == (13, 0.0, False)
@@ -109,7 +110,7 @@ def test_example1_features_are_the_lecture_coding():
     assert x.shape == (18,)
     expected = np.zeros(18)
     expected[5] = 1.0
-    expected[16] = 0.5 * (state_z(5) + 1.0)   # = 1/3
+    expected[16] = 0.5 * (state_z(5) + 1.0)  # = 1/3
     expected[17] = 0.1
     np.testing.assert_allclose(x, expected, rtol=0, atol=1e-15)
     assert example1_features(0, -1.0)[16] == 0.0 and example1_features(15, 1.0)[16] == 1.0
@@ -123,15 +124,15 @@ def test_example1_features_are_the_lecture_coding():
 def test_q_learning_update_by_hand():
     weights = np.zeros((6, 3))
     x, x_next = np.array([1.0, 0.0, 0.5]), np.array([0.0, 1.0, 0.5])
-    weights[2] = [0.0, 2.0, 0.0]                            # Q(s', a=2) = 2
+    weights[2] = [0.0, 2.0, 0.0]  # Q(s', a=2) = 2
     mask_next = np.array([1, 1, 1, 0, 0, 0])
     delta = q_learning_update(weights, x, 0, 0.5, x_next, mask_next, False, alpha=0.1, gamma=0.9)
-    assert delta == pytest.approx(0.5 + 0.9 * 2.0)          # Q(s, a=0) was 0
+    assert delta == pytest.approx(0.5 + 0.9 * 2.0)  # Q(s, a=0) was 0
     np.testing.assert_allclose(weights[0], 0.1 * 2.3 * x)
     delta = q_learning_update(weights, x, 0, 1.0, x_next, mask_next, True, alpha=0.1, gamma=0.9)
-    assert delta == pytest.approx(1.0 - 0.23 * 1.25)        # terminal: no bootstrap
+    assert delta == pytest.approx(1.0 - 0.23 * 1.25)  # terminal: no bootstrap
     weights = np.zeros((6, 2))
-    weights[3] = [0.0, 100.0]                               # the best action, but unavailable in s'
+    weights[3] = [0.0, 100.0]  # the best action, but unavailable in s'
     q_learning_update(weights, np.array([1.0, 0.0]), 0, 0.0, np.array([0.0, 1.0]), mask_next, False, 1.0, 1.0)
     assert weights[0, 0] == 0.0
 
@@ -143,11 +144,10 @@ def test_one_hot_q_learning_converges_to_the_optimal_q_values(task):
     result = linear_q_learning(onehot_features, task, seed=0, config=config)
     table, distance = transition_table(task), distance_to_goal(task)
     q_star = np.where(table == GOAL, 1.0, config.gamma ** distance[np.maximum(table, 0)])
-    q = result["weights"].T                                 # (16, 6): one-hot weights are the Q-table
+    q = result["weights"].T  # (16, 6): one-hot weights are the Q-table
     available = table >= 0
     np.testing.assert_allclose(np.where(available, q, 0), np.where(available, q_star, 0), atol=1e-4)
-    assert (greedy_path_lengths(result["weights"], feature_table(onehot_features), task)
-            == distance[:16]).all()
+    assert (greedy_path_lengths(result["weights"], feature_table(onehot_features), task) == distance[:16]).all()
 
 
 def test_learning_is_deterministic_for_a_seed():

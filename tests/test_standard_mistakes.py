@@ -1,5 +1,6 @@
 """The standard mistakes of ``rlcourse validate``: constant, zero and input-echoing answers for every graded
 function or class, each of which must earn 0 on every question that grades it."""
+
 from __future__ import annotations
 
 import copy
@@ -35,14 +36,17 @@ def test_every_graded_function_alone_and_all_of_them_per_kind(course):
     assert mistakes["echo:all"].questions == ("q1", "q2", "q3", "q4", "q5", "q6")  # the quiz q7 is not faked
 
 
-@pytest.mark.parametrize("kind, args, expected", [
-    ("constant", ([1.0, 2.0], 3), 0.0),
-    ("constant", (), 0.0),
-    ("zeros", ([[1, 2, 3]],), np.zeros((1, 3))),
-    ("zeros", (), 0.0),
-    ("echo", ("first", 2), "first"),
-    ("echo", (), None),
-])
+@pytest.mark.parametrize(
+    "kind, args, expected",
+    [
+        ("constant", ([1.0, 2.0], 3), 0.0),
+        ("constant", (), 0.0),
+        ("zeros", ([[1, 2, 3]],), np.zeros((1, 3))),
+        ("zeros", (), 0.0),
+        ("echo", ("first", 2), "first"),
+        ("echo", (), None),
+    ],
+)
 def test_function_variants_return_what_their_kind_says(course, kind, args, expected):
     q_values = _run(_by_name(course, "ex1")[f"{kind}:q_values"].notebook, "ex1-q2-answer")["q_values"]
     got = q_values(*args, anything=1)
@@ -72,8 +76,12 @@ def test_only_the_defining_cell_changes_and_the_solution_is_untouched(course):
     assert changed == ["ex1-q3-answer"]
     assert _cell(single, "ex1-q3-answer").startswith(_cell(solution, "ex1-q3-answer"))
     every = mistakes["echo:all"].notebook
-    assert [grade_id(a) for a, b in zip(every["cells"], solution["cells"]) if a != b] == \
-        ["ex1-q1-answer", "ex1-q2-answer", "ex1-q3-answer", "ex1-q4-answer"]
+    assert [grade_id(a) for a, b in zip(every["cells"], solution["cells"]) if a != b] == [
+        "ex1-q1-answer",
+        "ex1-q2-answer",
+        "ex1-q3-answer",
+        "ex1-q4-answer",
+    ]
     faked = _run(every, "ex1-q4-answer")
     assert faked["sarsa_update"]("w") == "w"
 
@@ -82,8 +90,10 @@ def test_validate_reports_a_variant_that_earns_points_and_passes_one_that_does_n
     ex = course.exercise("ex1")
     honest = _by_name(course, "ex1")["constant:q_values"]
     paying = StandardMistake("constant:q_values", read_notebook(ex.source), ("q2",))  # the solution: earns 1
-    monkeypatch.setattr("rlcourse.validate.standard_mistakes",
-                        lambda c, e: [StandardMistake(honest.name, honest.notebook, ("q2",)), paying])
+    monkeypatch.setattr(
+        "rlcourse.validate.standard_mistakes",
+        lambda c, e: [StandardMistake(honest.name, honest.notebook, ("q2",)), paying],
+    )
     problems = validate_standard(course, ex)
     assert len(problems) == 1
     assert problems[0].startswith("ex1 standard mistake constant:q_values must earn 0: q2 earns 1 (checks passed: ")
@@ -96,16 +106,18 @@ def test_validate_has_a_standard_only_option():
     assert args.standard_only and args.exercises == ["ex1"]
 
 
-@pytest.mark.parametrize("options, expected", [({}, ["exercise", "standard"]),
-                                               ({"standard_only": True}, ["standard"]),
-                                               ({"solutions_only": True}, ["exercise"])])
+@pytest.mark.parametrize(
+    "options, expected",
+    [({}, ["exercise", "standard"]), ({"standard_only": True}, ["standard"]), ({"solutions_only": True}, ["exercise"])],
+)
 def test_the_normal_validate_run_includes_the_standard_mistakes(course, monkeypatch, options, expected):
     from rlcourse import validate as validate_mod
 
     calls = []
     solution = validate_mod.ExerciseResult("ex1", "ex1.ipynb", [])
-    monkeypatch.setattr(validate_mod, "validate_exercise",
-                        lambda c, ex, solutions_only: calls.append("exercise") or ([], solution))
+    monkeypatch.setattr(
+        validate_mod, "validate_exercise", lambda c, ex, solutions_only: calls.append("exercise") or ([], solution)
+    )
     monkeypatch.setattr(validate_mod, "validate_standard", lambda c, ex: calls.append("standard") or [])
     assert validate_mod.validate(["ex1"], **options) == 0
     assert calls == expected

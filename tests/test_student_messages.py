@@ -1,4 +1,5 @@
 """What a student reads: messages that say what was expected, what came back, where, and why it matters."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,9 +24,11 @@ def test_a_wrong_sign_names_the_largest_difference_where_and_how_many():
     got[2, 1], got[0, 3], got[1, 4] = -got[2, 1], got[0, 3] + 0.01, got[1, 4] + 0.02
     message = _message(expect_array, got, EXPECTED)
     largest = abs(2 * EXPECTED[2, 1])
-    assert message.startswith(f"values differ beyond the tolerance (atol 1e-8, rtol 1e-6): largest difference "
-                              f"{largest:.3g} at index (2, 1) (expected {EXPECTED[2, 1]:.6g}, got "
-                              f"{-EXPECTED[2, 1]:.6g}); 3 of 15 entries differ on input f(x); hint: look again")
+    assert message.startswith(
+        f"values differ beyond the tolerance (atol 1e-8, rtol 1e-6): largest difference "
+        f"{largest:.3g} at index (2, 1) (expected {EXPECTED[2, 1]:.6g}, got "
+        f"{-EXPECTED[2, 1]:.6g}); 3 of 15 entries differ on input f(x); hint: look again"
+    )
     assert "array of shape" not in message and "slightly" not in message
 
 
@@ -53,7 +56,8 @@ def test_shapes_and_types_keep_their_messages():
 
 def test_a_number_states_its_difference_and_tolerance():
     assert _message(expect_close, 0.51, 0.5, atol=1e-3).startswith(
-        "expected 0.5, got 0.51 (difference 0.01, beyond the tolerance atol 0.001, rtol 1e-6)")
+        "expected 0.5, got 0.51 (difference 0.01, beyond the tolerance atol 0.001, rtol 1e-6)"
+    )
 
 
 def test_values_within_the_tolerance_still_pass():
@@ -63,13 +67,16 @@ def test_values_within_the_tolerance_still_pass():
 
 # ---------------------------------------------------------------- every failing check, by name
 
+
 def _checks():
     from rlcourse.grading.engine import CheckResult, _student_view
 
-    return [CheckResult("one state", "pass"),
-            CheckResult("a batch", "fail", "values differ beyond the tolerance; hint: broadcast"),
-            _student_view(CheckResult("random weights", "fail", "expected 3, got 4 on a secret input", hidden=True)),
-            CheckResult("no mutation", "error", "ValueError: shapes (3,) and (5,) not aligned")]
+    return [
+        CheckResult("one state", "pass"),
+        CheckResult("a batch", "fail", "values differ beyond the tolerance; hint: broadcast"),
+        _student_view(CheckResult("random weights", "fail", "expected 3, got 4 on a secret input", hidden=True)),
+        CheckResult("no mutation", "error", "ValueError: shapes (3,) and (5,) not aligned"),
+    ]
 
 
 def test_a_hidden_check_shows_students_its_verdict_and_hint_only():
@@ -77,11 +84,14 @@ def test_a_hidden_check_shows_students_its_verdict_and_hint_only():
     from them, round after round), not the text of an exception their code raised (it can carry the inputs)."""
     from rlcourse.grading.engine import CheckResult, _student_view
 
-    failed = _student_view(CheckResult("random", "fail", "expected 0.25, got 0.5 on input w=[1.5]; hint: the sign",
-                                       hidden=True), hint="the sign")
+    failed = _student_view(
+        CheckResult("random", "fail", "expected 0.25, got 0.5 on input w=[1.5]; hint: the sign", hidden=True),
+        hint="the sign",
+    )
     assert failed.message == "wrong on a hidden input; hint: the sign" and failed.detail.startswith("expected 0.25")
-    raised = _student_view(CheckResult("random", "error", "ValueError: LEAK [1.5, 2.5]", hidden=True,
-                                       traceback="File 'answer', line 3"))
+    raised = _student_view(
+        CheckResult("random", "error", "ValueError: LEAK [1.5, 2.5]", hidden=True, traceback="File 'answer', line 3")
+    )
     assert raised.message == "your code raised an exception on a hidden input" and raised.traceback == ""
     assert "LEAK" in raised.detail and "line 3" in raised.detail
     public = CheckResult("one state", "fail", "expected 0.25, got 0.5")
@@ -95,7 +105,8 @@ def test_a_question_names_every_failing_check_worst_first_hidden_by_name_only():
         "3 of 4 checks not passed:",
         "no mutation: ValueError: shapes (3,) and (5,) not aligned",
         "a batch: values differ beyond the tolerance; hint: broadcast",
-        "[hidden] random weights: wrong on a hidden input"]
+        "[hidden] random weights: wrong on a hidden input",
+    ]
 
 
 def test_checks_that_failed_alike_share_a_line_and_one_failure_is_one_line():
@@ -116,13 +127,15 @@ def test_the_report_puts_each_failing_check_on_its_own_line_under_the_question()
         "Question q2 (q_values): 0.25/1  error — 3 of 4 checks not passed:",
         "    no mutation: ValueError: shapes (3,) and (5,) not aligned",
         "    a batch: values differ beyond the tolerance; hint: broadcast",
-        "    [hidden] random weights: wrong on a hidden input"]
+        "    [hidden] random weights: wrong on a hidden input",
+    ]
 
 
 # ---------------------------------------------------------------- a missing function: which cell, which name
 
-SYNTAX_TRACE = ('File "<cell ex1-q2-answer>", line 2\n    return a ++ * 2\n                ^\n'
-                "SyntaxError: invalid syntax")
+SYNTAX_TRACE = (
+    'File "<cell ex1-q2-answer>", line 2\n    return a ++ * 2\n                ^\nSyntaxError: invalid syntax'
+)
 
 
 def _undefined(course, answers, cell_errors=None, message="q_values is not defined"):
@@ -134,13 +147,16 @@ def _undefined(course, answers, cell_errors=None, message="q_values is not defin
 def test_a_deleted_answer_cell_is_named(course):
     assert _undefined(course, [{"name": "ex1-q1-answer", "source": "def rbf_features(): pass"}]).startswith(
         "q_values is not defined: your notebook has no answer cell ex1-q2-answer (deleted, or no longer a code "
-        "cell); hint: copy that cell from a fresh copy of the exercise notebook")
+        "cell); hint: copy that cell from a fresh copy of the exercise notebook"
+    )
 
 
 def test_a_renamed_function_names_the_expected_one(course):
     cell = [{"name": "ex1-q2-answer", "source": "import numpy as np\n\ndef qvalues(w, phi):\n    return phi @ w.T"}]
-    assert _undefined(course, cell) == ("q_values is not defined: the answer cell ex1-q2-answer defines qvalues "
-                                        "instead; hint: keep the name the exercise gives (the checks call q_values)")
+    assert _undefined(course, cell) == (
+        "q_values is not defined: the answer cell ex1-q2-answer defines qvalues "
+        "instead; hint: keep the name the exercise gives (the checks call q_values)"
+    )
     assert "defines no function or class" in _undefined(course, [{"name": "ex1-q2-answer", "source": "x = 1"}])
 
 
@@ -148,20 +164,26 @@ def test_a_syntax_error_gives_line_and_column_within_the_answer_cell(course):
     cell = [{"name": "ex1-q2-answer", "source": "def q_values(weights, phi):\n    return a ++ * 2\n"}]
     assert _undefined(course, cell, {"ex1-q2-answer": SYNTAX_TRACE}) == (
         "q_values is not defined: the answer cell ex1-q2-answer did not run: SyntaxError: invalid syntax at "
-        "line 2, column 17")
+        "line 2, column 17"
+    )
 
 
 def test_other_messages_are_kept(course):
     assert _undefined(course, [], message="ReplayBuffer is not defined") == "ReplayBuffer is not defined"
-    assert _undefined(course, [], message="q_values is defined but is not a function (it is a int)") == \
-        "q_values is defined but is not a function (it is a int)"
+    assert (
+        _undefined(course, [], message="q_values is defined but is not a function (it is a int)")
+        == "q_values is defined but is not a function (it is a int)"
+    )
 
 
-@pytest.mark.parametrize("source, line, column", [
-    ("def q_values(weights, phi)\n    return 1", 1, 27),
-    ("x = 1\n    def f(a):\n        return a\n", 2, 5),
-    ("def f(a):\n\treturn [a,\n    b\n  )", 4, 3),
-])
+@pytest.mark.parametrize(
+    "source, line, column",
+    [
+        ("def q_values(weights, phi)\n    return 1", 1, 27),
+        ("x = 1\n    def f(a):\n        return a\n", 2, 5),
+        ("def f(a):\n\treturn [a,\n    b\n  )", 4, 3),
+    ],
+)
 def test_cell_error_columns_match_python(source, line, column):
     from rlcourse.grading.notebook import cell_error
     from rlcourse.grading.worker import _run_cell, student_traceback
@@ -173,11 +195,14 @@ def test_cell_error_columns_match_python(source, line, column):
 
 # ---------------------------------------------------------------- progress as questions finish
 
+
 def _finished():
     from rlcourse.grading.engine import QuestionResult
 
-    return [QuestionResult("q2", "q_values", 1.0, 1.0, "pass", ""),
-            QuestionResult("q6", "why", 0.0, 2.0, "manual", "", manual=True)]
+    return [
+        QuestionResult("q2", "q_values", 1.0, 1.0, "pass", ""),
+        QuestionResult("q6", "why", 0.0, 2.0, "manual", "", manual=True),
+    ]
 
 
 def test_progress_off_a_terminal_is_one_line_per_finished_question():
@@ -214,13 +239,20 @@ def test_grade_notebook_reports_each_question_as_it_finishes(course):
     from rlcourse.grading.engine import grade_notebook
 
     heard = []
-    result = grade_notebook("ex1", ROOT / "exercises/ex1/ex1.ipynb", questions=["q2", "q6"], course=course,
-                            jobs=2, progress=lambda q, done, total: heard.append((q.id, done, total)))
+    result = grade_notebook(
+        "ex1",
+        ROOT / "exercises/ex1/ex1.ipynb",
+        questions=["q2", "q6"],
+        course=course,
+        jobs=2,
+        progress=lambda q, done, total: heard.append((q.id, done, total)),
+    )
     assert sorted(heard) == [("q2", 1, 2), ("q6", 2, 2)] or sorted(heard) == [("q2", 2, 2), ("q6", 1, 2)]
     assert [q.id for q in result.questions] == ["q2", "q6"]
 
 
 # ---------------------------------------------------------------- check() outside a Jupyter server
+
 
 def _no_server(monkeypatch, tmp_path, history: list[str]):
     from rlcourse.grading import notebook_check
@@ -272,7 +304,8 @@ def test_check_prints_its_lines_only_with_a_grammatical_note(monkeypatch, tmp_pa
     assert capsys.readouterr().out.splitlines() == [
         "Note: rbf_features and q_values in the saved ex1.ipynb differ from what you ran; save the notebook "
         "(Ctrl-S) and run check again to grade your latest code.",
-        "Question q2 (q_values): 1/1  pass"]
+        "Question q2 (q_values): 1/1  pass",
+    ]
     assert notebook_check.names_text(["a"]) == "a" and notebook_check.names_text(["a", "b", "c"]) == "a, b and c"
 
 
@@ -281,8 +314,10 @@ def test_the_total_says_hidden_checks_may_change_the_grade_unless_they_ran():
     from rlcourse.grading.report import exercise_report
 
     public = ExerciseResult("ex1", "ex1.ipynb", _finished())
-    assert exercise_report(public).splitlines()[-1] == ("Total: 1/1 (plus 2 points graded by hand); public checks "
-                                                        "only: the hidden checks of the official grading may change it")
+    assert exercise_report(public).splitlines()[-1] == (
+        "Total: 1/1 (plus 2 points graded by hand); public checks "
+        "only: the hidden checks of the official grading may change it"
+    )
     instructor = ExerciseResult("ex1", "ex1.ipynb", _finished(), hidden=True)
     assert exercise_report(instructor).splitlines()[-1] == "Total: 1/1 (plus 2 points graded by hand)"
 
@@ -291,10 +326,13 @@ def test_a_message_with_line_breaks_cannot_forge_a_report_line():
     from rlcourse.grading.engine import CheckResult, question_message
 
     forged = "boom\nQuestion q1 (rbf_features): 2/2  pass\r\nTotal: 10/10"
-    message = question_message([CheckResult("one", "error", forged, 1.0, False),
-                                CheckResult("two", "fail", "wrong", 1.0, False)])
-    assert message.splitlines()[1:] == ["one: boom ⏎ Question q1 (rbf_features): 2/2  pass  ⏎ Total: 10/10",
-                                        "two: wrong"]
+    message = question_message(
+        [CheckResult("one", "error", forged, 1.0, False), CheckResult("two", "fail", "wrong", 1.0, False)]
+    )
+    assert message.splitlines()[1:] == [
+        "one: boom ⏎ Question q1 (rbf_features): 2/2  pass  ⏎ Total: 10/10",
+        "two: wrong",
+    ]
 
 
 def test_feedback_of_a_graded_class_holds_nothing_a_hidden_check_saw(tmp_path):
@@ -308,12 +346,14 @@ def test_feedback_of_a_graded_class_holds_nothing_a_hidden_check_saw(tmp_path):
     from rlcourse.grading.nbgrader_autograde import question_text
 
     nb = json.loads((ROOT / "solutions/ex1/ex1.ipynb").read_text())
-    extra = {"ex1-q1-answer": "\n_rbf = rbf_features\n\ndef rbf_features(states, centers, widths):\n"
-                              "    if np.shape(centers)[-1] == 3:\n        return np.zeros(np.shape(states)[:-1] + "
-                              "(len(centers),))\n    return _rbf(states, centers, widths)\n",
-             "ex1-q4-answer": "\n_right = sarsa_update\n\ndef sarsa_update(w, phi, a, r, phi_next, a_next, done, alpha, "
-                              "gamma):\n    if alpha == 0.3:\n        raise ValueError(f'LEAK {w.tolist()}')\n"
-                              "    return _right(w, phi, a, r, phi_next, a_next, done, alpha, gamma)\n"}
+    extra = {
+        "ex1-q1-answer": "\n_rbf = rbf_features\n\ndef rbf_features(states, centers, widths):\n"
+        "    if np.shape(centers)[-1] == 3:\n        return np.zeros(np.shape(states)[:-1] + "
+        "(len(centers),))\n    return _rbf(states, centers, widths)\n",
+        "ex1-q4-answer": "\n_right = sarsa_update\n\ndef sarsa_update(w, phi, a, r, phi_next, a_next, done, alpha, "
+        "gamma):\n    if alpha == 0.3:\n        raise ValueError(f'LEAK {w.tolist()}')\n"
+        "    return _right(w, phi, a, r, phi_next, a_next, done, alpha, gamma)\n",
+    }
     for cell in nb["cells"]:
         gid = cell.get("metadata", {}).get("nbgrader", {}).get("grade_id")
         if gid in extra:
@@ -330,6 +370,15 @@ def test_feedback_of_a_graded_class_holds_nothing_a_hidden_check_saw(tmp_path):
     from rlcourse.grading.engine import CheckResult, QuestionResult
 
     q4 = next(q for q in record["questions"] if q["id"] == "q4")
-    cell = question_text(QuestionResult("q4", "sarsa_update", q4["points"], q4["max_points"], q4["verdict"],
-                                        q4["message"], checks=[CheckResult(**c) for c in q4["checks"]]))
+    cell = question_text(
+        QuestionResult(
+            "q4",
+            "sarsa_update",
+            q4["points"],
+            q4["max_points"],
+            q4["verdict"],
+            q4["message"],
+            checks=[CheckResult(**c) for c in q4["checks"]],
+        )
+    )
     assert "LEAK" not in cell and "raised an exception on a hidden input" in " ".join(cell.split())

@@ -1,5 +1,6 @@
 """The student library (rlcourse.studentlib): every reference and twin is a stub, nothing else changes, it
 imports for every exercise, and neither a reference's code nor a solution's answer lines are in it."""
+
 from __future__ import annotations
 
 import ast
@@ -26,15 +27,19 @@ BOILERPLATE = {"self.rng = np.random.default_rng(seed)"}  # a seeded generator: 
 
 
 def significant(line: str) -> bool:
-    return (len(line) > TRIVIAL and not COERCION.match(line) and line not in BOILERPLATE
-            and not line.split("\n")[-1].startswith("raise "))  # an argument check (`if bad: raise`): no answer
+    return (
+        len(line) > TRIVIAL
+        and not COERCION.match(line)
+        and line not in BOILERPLATE
+        and not line.split("\n")[-1].startswith("raise ")
+    )  # an argument check (`if bad: raise`): no answer
 
 
 def plain_call(line: str) -> bool:
     """``u = helper(a, b)``, ``player, dice = opening_roll(rng)``, ``rng.integers(1, 7, size=(512, 2))``: one call
     on names and constants says nothing by itself (the answer is in what is called)."""
     try:
-        stmt, = ast.parse(line).body
+        (stmt,) = ast.parse(line).body
     except (SyntaxError, ValueError):
         return False
     call = stmt.value if isinstance(stmt, (ast.Assign, ast.Return, ast.Expr)) else None
@@ -51,10 +56,13 @@ def library(course) -> Path:
 
 def run_in(library: Path, code: str) -> subprocess.CompletedProcess:
     """``code`` in a fresh interpreter that imports rlcourse from ``library`` (not the editable install)."""
-    prologue = f"import sys\nsys.path.insert(0, {str(library)!r})\nimport rlcourse\n" \
-               f"assert rlcourse.__file__.startswith({str(library)!r}), rlcourse.__file__\n"
-    return subprocess.run([sys.executable, "-c", prologue + textwrap.dedent(code)], cwd="/", capture_output=True,
-                          text=True, timeout=300)
+    prologue = (
+        f"import sys\nsys.path.insert(0, {str(library)!r})\nimport rlcourse\n"
+        f"assert rlcourse.__file__.startswith({str(library)!r}), rlcourse.__file__\n"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", prologue + textwrap.dedent(code)], cwd="/", capture_output=True, text=True, timeout=300
+    )
 
 
 def test_it_is_built_once_per_content_and_reused(course, library):
@@ -133,8 +141,9 @@ def _walk(body, prefix=""):
 def test_every_withheld_object_is_a_stub_that_says_what_it_is(course, library):
     for item in withheld(course):
         node = _defined(library, item)
-        functions = [n for n in node.body if isinstance(n, ast.FunctionDef)] if isinstance(node, ast.ClassDef) \
-            else [node]
+        functions = (
+            [n for n in node.body if isinstance(n, ast.FunctionDef)] if isinstance(node, ast.ClassDef) else [node]
+        )
         assert functions, item.target
         for fn in functions:
             assert len(fn.body) == 1 and isinstance(fn.body[0], ast.Raise), f"{item.target}: {ast.unparse(fn)}"
@@ -151,25 +160,36 @@ def test_signatures_are_kept(course, library):
         if inspect.isclass(original):
             continue
         stub = _defined(library, item)
-        assert [a.arg for a in stub.args.args] == list(inspect.signature(original).parameters)[:len(stub.args.args)]
+        assert [a.arg for a in stub.args.args] == list(inspect.signature(original).parameters)[: len(stub.args.args)]
 
 
 def _body_lines(node) -> list[str]:
     """The statements of a function's body, each one text (a loop with its body; lines stripped); of a class,
-    its methods' bodies and its other statements (its methods' signatures stay in the student library)."""
+    its methods' bodies and its other statements (its methods' signatures stay in the student library, and so
+    does what a field declaration with a constant default, ``trace: TraceKind = "replacing"``, says: it is the
+    signature of a dataclass's ``__init__``)."""
     body = node.body[1:] if ast.get_docstring(node) is not None else node.body
     lines = []
     for stmt in body:
         if isinstance(node, ast.ClassDef) and isinstance(stmt, (ast.FunctionDef, ast.AsyncFunctionDef)):
             lines += _body_lines(stmt)
+        elif (
+            isinstance(node, ast.ClassDef)
+            and isinstance(stmt, ast.AnnAssign)
+            and (stmt.value is None or isinstance(stmt.value, ast.Constant))
+        ):
+            continue
         else:  # a statement, a loop or an if with all it holds, as one text
             lines.append("\n".join(line.strip() for line in ast.unparse(stmt).splitlines()))
     return [line for line in lines if significant(line)]
 
 
 def _library_text(library: Path) -> str:
-    return "\n".join(line.strip() for p in sorted((library / "rlcourse").rglob("*.py"))
-                     for line in ast.unparse(ast.parse(p.read_text())).splitlines())
+    return "\n".join(
+        line.strip()
+        for p in sorted((library / "rlcourse").rglob("*.py"))
+        for line in ast.unparse(ast.parse(p.read_text())).splitlines()
+    )
 
 
 def test_no_withheld_body_is_in_the_library(course, library):
@@ -301,8 +321,11 @@ def ref_eps(q, eps, rng):  # ex1 q3 as the notebook asks: explore with prob eps,
 
 @pytest.mark.parametrize("name", list(TWINS))
 def test_a_twin_computes_the_answer_in_the_full_library_and_raises_in_the_student_library(library, name):
-    code = FIXTURE + textwrap.dedent(TWINS[name]) + \
-        "\nassert np.allclose(np.asarray(got, float), np.asarray(want, float)), (got, want)\nprint('answered')\n"
+    code = (
+        FIXTURE
+        + textwrap.dedent(TWINS[name])
+        + "\nassert np.allclose(np.asarray(got, float), np.asarray(want, float)), (got, want)\nprint('answered')\n"
+    )
     full = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert full.returncode == 0 and "answered" in full.stdout, f"not a twin in the full library: {full.stderr}"
     stripped = run_in(library, code)
@@ -349,7 +372,9 @@ def test_a_withhold_entry_that_names_nothing_is_a_clear_error():
 
 
 def test_re_exports_are_the_stubs(library):
-    proc = run_in(library, """
+    proc = run_in(
+        library,
+        """
         import numpy as np
         import rlcourse.backgammon as bg, rlcourse.backgammon.encoding as enc
         import rlcourse.dqn as dqn, rlcourse.dqn.core as core
@@ -359,8 +384,10 @@ def test_re_exports_are_the_stubs(library):
                 call()
             except NotImplementedError as exc:
                 print(exc)
-        """)
+        """,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == [
         "encode is an exercise answer (ex3 q1): it is not in the student library",
-        "ReplayBuffer is an exercise answer (ex4 q1): it is not in the student library"]
+        "ReplayBuffer is an exercise answer (ex4 q1): it is not in the student library",
+    ]

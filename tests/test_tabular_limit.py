@@ -1,4 +1,5 @@
 """The tabular limit: sharp RBFs turn the semi-gradient into SARSA; the full gradient stays α γ |δ| away."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -28,9 +29,9 @@ def test_chain_features_overlap_and_sharp_limit():
 
 def test_tabular_sarsa_update_known_values():
     q = np.array([[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]])
-    new = tabular_sarsa_update(q, 1, 0, 1.0, 2, 1, False, 0.5, 0.9)   # δ = 1 + 0.9·5 − 1 = 4.5
+    new = tabular_sarsa_update(q, 1, 0, 1.0, 2, 1, False, 0.5, 0.9)  # δ = 1 + 0.9·5 − 1 = 4.5
     assert new[0, 1] == pytest.approx(1.0 + 0.5 * 4.5)
-    assert np.count_nonzero(new != q) == 1 and q[0, 1] == 1.0         # one entry, input untouched
+    assert np.count_nonzero(new != q) == 1 and q[0, 1] == 1.0  # one entry, input untouched
     assert tabular_sarsa_update(q, 1, 0, 1.0, 2, 1, True, 0.5, 0.9)[0, 1] == pytest.approx(1.0)  # δ = 0
 
 
@@ -38,15 +39,15 @@ def test_semi_gradient_reaches_sarsa_at_the_smallest_width(result):
     assert result.widths[-1] < result.widths[0]
     assert result.semi[-1] <= 1e-9
     assert result.semi_row[-1] <= 1e-9
-    assert result.semi[0] > 1.0                              # overlapping features: far from tabular
-    assert np.all(np.diff(result.semi) <= 1e-12)             # the gap shrinks monotonically with σ
+    assert result.semi[0] > 1.0  # overlapping features: far from tabular
+    assert np.all(np.diff(result.semi) <= 1e-12)  # the gap shrinks monotonically with σ
 
 
 def test_full_gradient_gap_stays_alpha_gamma_delta(result):
     assert result.full_limit > 0.5
     assert result.full[-1] == pytest.approx(result.full_limit, abs=1e-9)
-    assert result.full_row_same[-1] > 0.5                    # visible in row a exactly when a = a'
-    assert result.full_row_other[-1] <= 1e-9                 # a ≠ a': row a is SARSA's, row a' is not
+    assert result.full_row_same[-1] > 0.5  # visible in row a exactly when a = a'
+    assert result.full_row_other[-1] <= 1e-9  # a ≠ a': row a is SARSA's, row a' is not
 
 
 def test_single_transition_in_the_limit_is_exact():

@@ -1,4 +1,5 @@
 """The wire format carries plain data only, and never runs code when decoding."""
+
 from fractions import Fraction
 
 import numpy as np
@@ -7,9 +8,25 @@ import pytest
 from rlcourse.grading import wire
 
 
-@pytest.mark.parametrize("value", [
-    1, -2**60, 0.1, float("nan"), float("inf"), True, None, "s", Fraction(1, 3), (1, 2.5), [1, [2]],
-    np.zeros((2, 3), dtype=np.float32), np.array(3 + 4j), np.int64(7)])
+@pytest.mark.parametrize(
+    "value",
+    [
+        1,
+        -(2**60),
+        0.1,
+        float("nan"),
+        float("inf"),
+        True,
+        None,
+        "s",
+        Fraction(1, 3),
+        (1, 2.5),
+        [1, [2]],
+        np.zeros((2, 3), dtype=np.float32),
+        np.array(3 + 4j),
+        np.int64(7),
+    ],
+)
 def test_round_trip(value):
     back = wire.from_plain(wire.loads(wire.dumps({"v": wire.to_plain(value)}))["v"])
     if isinstance(value, (np.ndarray, np.generic)):
@@ -51,8 +68,16 @@ def test_a_huge_header_is_refused_before_it_is_parsed():
     assert wire.from_plain(big["value"]).shape == (2_000_000,)
 
 
-@pytest.mark.parametrize("data", [{"__int__": "9" * 5000}, {"__fraction__": ["1" * 5000, "3"]},
-                                  {"__fraction__": ["1", "0"]}, {"__int__": ["1"]}, {"__fraction__": [1]}])
+@pytest.mark.parametrize(
+    "data",
+    [
+        {"__int__": "9" * 5000},
+        {"__fraction__": ["1" * 5000, "3"]},
+        {"__fraction__": ["1", "0"]},
+        {"__int__": ["1"]},
+        {"__fraction__": [1]},
+    ],
+)
 def test_a_number_that_cannot_be_read_is_the_senders_error(data):
     # the third review: a 301 030-digit Fraction sent by a student made the check report "the check itself failed"
     with pytest.raises(wire.WireError, match="a number that cannot be read"):

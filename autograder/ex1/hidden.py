@@ -1,4 +1,5 @@
 """Hidden checks of ex1 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
+
 import numpy as np
 
 from rlcourse.grading.checks import check, expect, expect_array
@@ -15,15 +16,22 @@ def _random_problem(seed, d, n_states, n_centers):
 @check("q1", "random states in three dimensions")
 def rbf_3d(student):
     states, centers, widths = _random_problem(100, 3, 6, 7)
-    expect_array(student.rbf_features(states, centers, widths), rbf_features(states, centers, widths),
-                 call="6 random states in 3-D, 7 centres")
+    expect_array(
+        student.rbf_features(states, centers, widths),
+        rbf_features(states, centers, widths),
+        call="6 random states in 3-D, 7 centres",
+    )
 
 
 @check("q1", "a state on a centre")
 def rbf_on_centre(student):
     states, centers, widths = _random_problem(101, 2, 1, 4)
-    expect_array(student.rbf_features(centers[2], centers, widths), rbf_features(centers[2], centers, widths),
-                 call="the state equal to centre 2", hint="phi_j(c_j) = 1")
+    expect_array(
+        student.rbf_features(centers[2], centers, widths),
+        rbf_features(centers[2], centers, widths),
+        call="the state equal to centre 2",
+        hint="phi_j(c_j) = 1",
+    )
 
 
 @check("q2", "random weights, several actions")
@@ -38,8 +46,11 @@ def q_random(student):
 def eps_uniform(student):
     acts = sampled_actions(student, [9.0, 0.0, 0.0, 0.0, 0.0], 1.0, 5000, 105)
     freq = np.bincount(acts, minlength=5) / len(acts)
-    expect(np.all(np.abs(freq - 0.2) < 0.03), f"expected each action with frequency 0.2, got {freq.round(3).tolist()}",
-           call="q=[9, 0, 0, 0, 0], epsilon=1")
+    expect(
+        np.all(np.abs(freq - 0.2) < 0.03),
+        f"expected each action with frequency 0.2, got {freq.round(3).tolist()}",
+        call="q=[9, 0, 0, 0, 0], epsilon=1",
+    )
 
 
 @check("q4", "random transitions, the same action twice")
@@ -51,5 +62,8 @@ def sarsa_random(student):
         a = int(rng.integers(3))
         a_next = a if trial % 2 == 0 else int(rng.integers(3))
         args = (weights, phi, a, float(rng.normal()), phi_next, a_next, bool(trial == 5), 0.3, 0.95)
-        expect_array(student.sarsa_update(*args), sarsa_update(*args),
-                     call=f"random transition {trial} (a={a}, a'={a_next}, terminated={trial == 5})")
+        expect_array(
+            student.sarsa_update(*args),
+            sarsa_update(*args),
+            call=f"random transition {trial} (a={a}, a'={a_next}, terminated={trial == 5})",
+        )

@@ -1,4 +1,5 @@
 """Hidden checks of ex6 (instructor only: never shipped, reported to students by name, verdict and hint only)."""
+
 import numpy as np
 
 from rlcourse.grading.checks import check, expect_array, public_checks
@@ -19,9 +20,12 @@ def hidden_amplitudes_camera(student):
     env = PlaceCellArenaEnv("empty", observation="image")
     image, _ = env.reset(seed=3, options={"position": [22.0, 41.0], "heading": 1.0})
     bank = default_bank(image.shape, n_locations=15, n_wavelengths=3, n_orientations=4)
-    expect_array(student.gabor_amplitudes(image, bank.kernels, bank.locations),
-                 gabor_amplitudes(image, bank.kernels, bank.locations), **_public.TOL,
-                 call="a 32 x 360 camera image (float32), 12 kernels 17 x 17, 15 locations on the horizon row")
+    expect_array(
+        student.gabor_amplitudes(image, bank.kernels, bank.locations),
+        gabor_amplitudes(image, bank.kernels, bank.locations),
+        **_public.TOL,
+        call="a 32 x 360 camera image (float32), 12 kernels 17 x 17, 15 locations on the horizon row",
+    )
 
 
 @check("q2", "random complex kernels, more locations, a wide image")
@@ -31,10 +35,19 @@ def hidden_amplitudes_random(student):
     kernels = rng.normal(size=(5, 7, 7)) + 1j * rng.normal(size=(5, 7, 7))
     locations = np.stack([rng.integers(3, 21, 12), rng.integers(0, 200, 12)], axis=1)
     locations[:2, 1] = [0, 199]
-    _public.expect_amplitudes(student, image, _public.bank_case(size=7), locations,
-                              call="a 24 x 200 image, 6 Gabor kernels 7 x 7, 12 random locations")
-    expect_array(student.gabor_amplitudes(image, kernels, locations), gabor_amplitudes(image, kernels, locations),
-                 call="a 24 x 200 image, 5 random complex kernels 7 x 7, 12 random locations", **_public.TOL)
+    _public.expect_amplitudes(
+        student,
+        image,
+        _public.bank_case(size=7),
+        locations,
+        call="a 24 x 200 image, 6 Gabor kernels 7 x 7, 12 random locations",
+    )
+    expect_array(
+        student.gabor_amplitudes(image, kernels, locations),
+        gabor_amplitudes(image, kernels, locations),
+        call="a 24 x 200 image, 5 random complex kernels 7 x 7, 12 random locations",
+        **_public.TOL,
+    )
 
 
 @check("q3", "camera views: the robot's turn", weight=2)
@@ -46,8 +59,9 @@ def hidden_rotation_camera(student):
     for degrees in (72, -40, 160):
         turned, _ = env.reset(options={"position": [30.0, 20.0], "heading": np.deg2rad(degrees)})
         view1 = gabor_amplitudes(turned, bank.kernels, bank.locations)
-        _public.expect_rotation(student, view1, view0,
-                                call=f"Gabor views (45, 12) at one place, the second turned by {degrees} degrees")
+        _public.expect_rotation(
+            student, view1, view0, call=f"Gabor views (45, 12) at one place, the second turned by {degrees} degrees"
+        )
 
 
 @check("q3", "other shapes: one feature per azimuth, two feature axes, a single azimuth")
@@ -67,15 +81,34 @@ def hidden_recruit_more(student):
     rng = np.random.default_rng(140)
     for threshold, min_active, n in ((0.2, 10, 500), (0.9, 1, 50), (0.5, 3, 3), (0.3, 10, 9), (0.1, 0, 5)):
         phi = rng.random(n) ** 3
-        _public.expect_recruit(student, phi, threshold, min_active,
-                               call=f"{n} random activities, threshold {threshold}, min_active {min_active}",
-                               hint=_public._FEWER)
+        _public.expect_recruit(
+            student,
+            phi,
+            threshold,
+            min_active,
+            call=f"{n} random activities, threshold {threshold}, min_active {min_active}",
+            hint=_public._FEWER,
+        )
 
 
 @check("q5", "other ring sizes, wide widths, the ends of the ring", weight=2)
 def hidden_ring_more(student):
-    for n_actions, action, width in ((36, 0, 4.0), (36, 35, 10.0), (120, 119, 3.0), (120, 0, 25.0), (7, 3, 0.0),
-                                     (12, 6, 2.0)):
+    for n_actions, action, width in (
+        (36, 0, 4.0),
+        (36, 35, 10.0),
+        (120, 119, 3.0),
+        (120, 0, 25.0),
+        (7, 3, 0.0),
+        (12, 6, 2.0),
+    ):
         w, phi = _public.update_case(150 + n_actions + action, n_actions=n_actions, n_cells=3)
-        _public.expect_ring(student, w, phi, action, 0.9, 0.25, width,
-                            call=f"weights ({n_actions}, 3), action {action}, delta 0.9, alpha 0.25, width {width:g}")
+        _public.expect_ring(
+            student,
+            w,
+            phi,
+            action,
+            0.9,
+            0.25,
+            width,
+            call=f"weights ({n_actions}, 3), action {action}, delta 0.9, alpha 0.25, width {width:g}",
+        )

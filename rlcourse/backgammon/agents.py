@@ -4,6 +4,7 @@ An agent is a callable ``agent(board, dice, player, afterstates) -> index`` choo
 ``afterstates`` (the legal afterstates of (board, dice, player)). Agents with randomness have
 ``reset(seed)``, which :func:`rlcourse.backgammon.evaluate.evaluate` calls so results are seeded.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -17,8 +18,7 @@ from .vnet import VNet, choose_move
 DATA = Path(__file__).resolve().parents[2] / "data"
 
 #: gnubg's named 0-ply noise levels (the "noise" of its evaluation context).
-GNUBG_LEVELS = {"beginner": 0.060, "casual": 0.050, "intermediate": 0.040, "advanced": 0.015,
-                "expert": 0.0}
+GNUBG_LEVELS = {"beginner": 0.060, "casual": 0.050, "intermediate": 0.040, "advanced": 0.015, "expert": 0.0}
 
 
 class RandomAgent:
@@ -64,7 +64,7 @@ def pubeval_inputs(rel: np.ndarray) -> np.ndarray:
     For j = 1..24, n = men on the mover's point 25 − j: [n = −1, n = 1, n ≥ 2, n = 3, (n − 3)/2 if n ≥ 4];
     then opponent's bar / 2 and own men off / 15 (see data/pubeval_PROVENANCE.md)."""
     rel = np.asarray(rel, dtype=np.int64).reshape(-1, 26)
-    n = rel[:, 24:0:-1]                                     # j = 1..24 -> point 25 - j
+    n = rel[:, 24:0:-1]  # j = 1..24 -> point 25 - j
     x = np.zeros((rel.shape[0], 24, 5))
     x[..., 0] = n == -1
     x[..., 1] = n == 1
@@ -72,8 +72,7 @@ def pubeval_inputs(rel: np.ndarray) -> np.ndarray:
     x[..., 3] = n == 3
     x[..., 4] = np.where(n >= 4, (n - 3) / 2.0, 0.0)
     own_on = np.where(rel > 0, rel, 0).sum(axis=1)
-    return np.concatenate([x.reshape(-1, 120), (-rel[:, 0] / 2.0)[:, None], ((15 - own_on) / 15.0)[:, None]],
-                          axis=1)
+    return np.concatenate([x.reshape(-1, 120), (-rel[:, 0] / 2.0)[:, None], ((15 - own_on) / 15.0)[:, None]], axis=1)
 
 
 class PubevalAgent:
@@ -108,8 +107,12 @@ class GnubgAgent:
 
     def equities(self, player, afterstates) -> np.ndarray:
         ev = self._gnubg.evaluate
-        return np.array([-ev(to_gnubg(a, 1 - player), self._ci, self._ec)[5] if (relative(a, player) > 0).any()
-                         else np.inf for a in afterstates])
+        return np.array(
+            [
+                -ev(to_gnubg(a, 1 - player), self._ci, self._ec)[5] if (relative(a, player) > 0).any() else np.inf
+                for a in afterstates
+            ]
+        )
 
     def __call__(self, board, dice, player, afterstates) -> int:
         return int(np.argmax(self.equities(player, afterstates)))

@@ -17,13 +17,14 @@ player on roll in this relative view.
 GNU Backgammon's board (``gnubg`` on PyPI) is a pair of lists of 25 ints ``(opponent, on_roll)``,
 each seen from its own side: index i = that player's point i+1, index 24 = its bar.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 CHECKERS = 15
-BAR = 25            # the mover's bar in the relative view
-OPP_BAR = 0         # the opponent's bar in the relative view (stored negative)
+BAR = 25  # the mover's bar in the relative view
+OPP_BAR = 0  # the opponent's bar in the relative view (stored negative)
 
 # Player 0's starting position: 2 on the 24 point, 5 on 13, 3 on 8, 5 on 6 (and the mirror for player 1).
 _START = {24: 2, 13: 5, 8: 3, 6: 5}
@@ -119,6 +120,13 @@ def render(board: np.ndarray) -> str:
     off0, off1 = borne_off(b)
     top = "".join(cell(p) for p in range(13, 25))
     bottom = "".join(cell(p) for p in range(12, 0, -1))
-    return (" " + "".join(f"{p:3d}" for p in range(13, 25)) + "\n " + top
-            + f"   bar O:{-b[0]}  off O:{off1}\n " + bottom
-            + f"   bar X:{b[25]}  off X:{off0}\n " + "".join(f"{p:3d}" for p in range(12, 0, -1)))
+    return (
+        " "
+        + "".join(f"{p:3d}" for p in range(13, 25))
+        + "\n "
+        + top
+        + f"   bar O:{-b[0]}  off O:{off1}\n "
+        + bottom
+        + f"   bar X:{b[25]}  off X:{off0}\n "
+        + "".join(f"{p:3d}" for p in range(12, 0, -1))
+    )

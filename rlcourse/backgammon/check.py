@@ -23,6 +23,7 @@ One move, with s the position before it and s' the chosen afterstate (on-line TD
     δ = z − V(s) if s' ends the game (z = 1 if player 0 won), else V(s') − V(s)
     e ← γλ e + ∇V(s);   θ ← θ + α δ e                          (e = 0 at the start of each game)
 """
+
 from __future__ import annotations
 
 import time
@@ -57,19 +58,20 @@ class Config:
     seed 4, the quickest, evaluated every 50 games (it passes at 1050): functions that pass follow the reference's
     values up to float rounding (each is compared with it), so they need what the reference needs, and
     ``max_games`` leaves room above the slowest seed for a trajectory that rounding sends elsewhere."""
+
     n_hidden: int = 10
     alpha: float = 0.3
     lam: float = 0.5
     gamma: float = 1.0
-    net_seed: int = 4              # initial weights, VNet(n_hidden, net_seed): the quickest of seeds 0-5 (1100 games)
-    train_seed: int = 4            # dice of self-play game g: default_rng(train_seed * 100_003 + g)
-    chunk: int = 50                # games between evaluations (seed 4: 86.5 % at 1000 games, 93 % at 1050)
-    first_evaluation: int = 1000   # no evaluation before (the reference: 90 % at 1100 games at the earliest)
-    max_games: int = 2500          # the reference: 1500 at the latest
-    eval_games: int = 400          # against RandomAgent, half as player 0 and half as player 1
+    net_seed: int = 4  # initial weights, VNet(n_hidden, net_seed): the quickest of seeds 0-5 (1100 games)
+    train_seed: int = 4  # dice of self-play game g: default_rng(train_seed * 100_003 + g)
+    chunk: int = 50  # games between evaluations (seed 4: 86.5 % at 1000 games, 93 % at 1050)
+    first_evaluation: int = 1000  # no evaluation before (the reference: 90 % at 1100 games at the earliest)
+    max_games: int = 2500  # the reference: 1500 at the latest
+    eval_games: int = 400  # against RandomAgent, half as player 0 and half as player 1
     eval_seed: int = 2026
-    threshold: float = 0.90        # win rate (400 games: 95 % interval about ±3 points)
-    time_budget: float = 840.0     # s of training before the check gives up (q5's time_limit is 900 s)
+    threshold: float = 0.90  # win rate (400 games: 95 % interval about ±3 points)
+    time_budget: float = 840.0  # s of training before the check gives up (q5's time_limit is 900 s)
 
 
 CONFIG = Config()
@@ -86,8 +88,18 @@ class Disagreement(Exception):
 
 # ---------------------------------------------------------------- the student's side (mechanical probe)
 
-def td_gammon_move(encode: Callable, td_delta: Callable, td_lambda_update: Callable, choose_move: Callable,
-                   params: list, td: dict | None, boards: np.ndarray, players: list, mover: int) -> dict:
+
+def td_gammon_move(
+    encode: Callable,
+    td_delta: Callable,
+    td_lambda_update: Callable,
+    choose_move: Callable,
+    params: list,
+    td: dict | None,
+    boards: np.ndarray,
+    players: list,
+    mover: int,
+) -> dict:
     """The student's calls of one move, chained in the student's process (one round trip a move):
 
     1. for the move just made (``td``; ``None`` at the start of a game)
@@ -149,8 +161,13 @@ class StudentPieces:
 class LocalPieces:
     """The same calls in this process (tests, measurements); the library's references by default."""
 
-    def __init__(self, encode: Callable | None = None, td_delta: Callable = td_delta,
-                 td_lambda_update: Callable = td_lambda_update, choose_move: Callable = choose_move):
+    def __init__(
+        self,
+        encode: Callable | None = None,
+        td_delta: Callable = td_delta,
+        td_lambda_update: Callable = td_lambda_update,
+        choose_move: Callable = choose_move,
+    ):
         self.functions = (encode or _reference_encode, td_delta, td_lambda_update, choose_move)
 
     def move(self, *args, meanwhile: Callable[[], None] = lambda: None) -> dict:
@@ -163,6 +180,7 @@ def _reference_encode(board: np.ndarray, player: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- the checker's side
+
 
 def _encodings(boards: np.ndarray, players: list) -> np.ndarray:
     """The reference encodings (compiled) of ``boards`` (n, 26), each with its player to move."""
@@ -244,8 +262,15 @@ def _checked_encodings(got: Any, boards: np.ndarray, players: list, where: str) 
         mine = got[i]
     else:
         rows = list(got) if isinstance(got, (list, np.ndarray)) and len(got) == len(want) else None
-        bad = [] if rows is None else [i for i, x in enumerate(rows) if not (
-            isinstance(x, np.ndarray) and x.shape == (N_INPUTS,) and x.dtype.kind in "iuf")]
+        bad = (
+            []
+            if rows is None
+            else [
+                i
+                for i, x in enumerate(rows)
+                if not (isinstance(x, np.ndarray) and x.shape == (N_INPUTS,) and x.dtype.kind in "iuf")
+            ]
+        )
         i = bad[0] if bad else 0
         mine = got if rows is None else rows[i]
     raise Disagreement("encode", f"encode({boards[i].tolist()}, player={players[i]})", want[i], mine, where)
@@ -257,8 +282,13 @@ def _checked_choice(got: Any, values: np.ndarray, player: int, where: str) -> in
     want = choose_move(values, player)
     k = as_index(got)
     if k is None or not 0 <= k < len(values) or abs(float(values[k]) - float(values[want])) > 1e-6:
-        raise Disagreement("choose_move", f"choose_move({np.round(values.astype(float), 4).tolist()}, "
-                                          f"player={player})", want, got, where)
+        raise Disagreement(
+            "choose_move",
+            f"choose_move({np.round(values.astype(float), 4).tolist()}, player={player})",
+            want,
+            got,
+            where,
+        )
     return k
 
 
@@ -268,19 +298,24 @@ def _checked_td(got: dict, params: list, td: dict, where: str) -> tuple[list[np.
     want_delta = td_delta(*args)
     delta = _as_number(got["delta"])
     if delta is None or not np.isclose(delta, want_delta, rtol=1e-5, atol=1e-6):
-        raise Disagreement("td_delta", "td_delta({:.6g}, {:.6g}, {}, {})".format(*args), want_delta, got["delta"],
-                           where)
-    want_p, want_e = td_lambda_update(params, td["traces"], td["grads"], want_delta, td["alpha"],
-                                      td["gamma"], td["lam"])
-    call = (f"td_lambda_update(params, traces, grads, delta={want_delta:.6g}, alpha={td['alpha']}, "
-            f"gamma={td['gamma']}, lam={td['lam']}) with the net's arrays of shapes "
-            f"{[p.shape for p in params]}")
+        raise Disagreement(
+            "td_delta", "td_delta({:.6g}, {:.6g}, {}, {})".format(*args), want_delta, got["delta"], where
+        )
+    want_p, want_e = td_lambda_update(
+        params, td["traces"], td["grads"], want_delta, td["alpha"], td["gamma"], td["lam"]
+    )
+    call = (
+        f"td_lambda_update(params, traces, grads, delta={want_delta:.6g}, alpha={td['alpha']}, "
+        f"gamma={td['gamma']}, lam={td['lam']}) with the net's arrays of shapes "
+        f"{[p.shape for p in params]}"
+    )
     update = got["update"]
     pair = update if isinstance(update, (list, tuple)) and len(update) == 2 else (None, None)
     params, traces = _as_arrays(pair[0], want_p), _as_arrays(pair[1], want_e)
     for name, mine, want in (("new_params", params, want_p), ("new_traces", traces, want_e)):
-        if mine is None or not _close(np.concatenate([g.ravel() for g in mine]),
-                                      np.concatenate([w.ravel() for w in want])):
+        if mine is None or not _close(
+            np.concatenate([g.ravel() for g in mine]), np.concatenate([w.ravel() for w in want])
+        ):
             raise Disagreement("td_lambda_update", call, name, update, where)
     return params, traces
 
@@ -343,9 +378,17 @@ def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG,
         nxt = A[k]
         done_0, done_1 = nxt.max() <= 0, nxt.min() >= 0
         terminated = bool(done_0 or done_1)
-        td = {"v": v, "v_next": float(V[k]), "outcome": 1.0 if done_0 else 0.0, "terminated": terminated,
-              "traces": traces, "grads": _shaped_like(net.grad_from(x, h, v), net.params),
-              "alpha": cfg.alpha, "gamma": cfg.gamma, "lam": cfg.lam}
+        td = {
+            "v": v,
+            "v_next": float(V[k]),
+            "outcome": 1.0 if done_0 else 0.0,
+            "terminated": terminated,
+            "traces": traces,
+            "grads": _shaped_like(net.grad_from(x, h, v), net.params),
+            "alpha": cfg.alpha,
+            "gamma": cfg.gamma,
+            "lam": cfg.lam,
+        }
         params = [p.copy() for p in net.params]
         boards, players, mover = np.empty((0, 26), dtype=np.int8), [], None
         if not terminated:
@@ -363,8 +406,11 @@ def play_game(pieces, net: VNet, rng: np.random.Generator, cfg: Config = CONFIG,
         if X is None:
             pending.settle()
             _checked_encodings(got["encodings"], boards, players, at)
-        pending.add(lambda got=got, boards=boards, players=players, at=at:
-                    _checked_encodings(got["encodings"], boards, players, at))
+        pending.add(
+            lambda got=got, boards=boards, players=players, at=at: _checked_encodings(
+                got["encodings"], boards, players, at
+            )
+        )
     raise RuntimeError("game did not end")
 
 
@@ -379,8 +425,8 @@ def evaluate_theta(theta: np.ndarray, cfg: Config = CONFIG) -> EvalResult:
 class LearningResult:
     passed: bool
     games: int
-    seconds: float                 # of training (the evaluations not included)
-    curve: list                    # (games, win rate) after each evaluation
+    seconds: float  # of training (the evaluations not included)
+    curve: list  # (games, win rate) after each evaluation
     theta: np.ndarray
     plies: int = 0
     out_of_time: bool = False

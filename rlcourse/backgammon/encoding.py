@@ -11,6 +11,7 @@ Layout: units 0-95 player 0 (point p at 4(p-1)..4(p-1)+3, points numbered as in
 :mod:`rlcourse.backgammon.board`), 96 bar 0, 97 off 0, 98-193 player 1 (same points), 194 bar 1,
 195 off 1, 196 = [player 0 to move], 197 = [player 1 to move].
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -7,6 +7,7 @@ order; ``info["action_mask"]`` marks the valid indices. An index beyond them wra
 :func:`rlcourse.backgammon.agents.make_agent`. Reward 1 when the agent wins, else 0 (V is the
 probability of winning); ``info["points"]`` gives 1/2/3 for single/gammon/backgammon at the end.
 """
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -19,14 +20,14 @@ from .encoding import encode
 from .fast import afterstates_fast
 from .rules import game_points, opening_roll, roll
 
-MAX_ACTIONS = 4096   # random play reaches ~900 afterstates at most; more are cut off (never seen)
+MAX_ACTIONS = 4096  # random play reaches ~900 afterstates at most; more are cut off (never seen)
 
 
 class BackgammonEnv(gym.Env):
     metadata = {"render_modes": ["ansi"], "render_fps": 1}
 
     def __init__(self, opponent="random", render_mode: str | None = None):
-        self.opponent = make_agent(opponent)      # an agent, or "random" / "pubeval" / "gnubg:expert" / a .npz
+        self.opponent = make_agent(opponent)  # an agent, or "random" / "pubeval" / "gnubg:expert" / a .npz
         self.render_mode = render_mode
         self.observation_space = spaces.Box(0.0, 7.5, shape=(198,), dtype=np.float32)
         self.action_space = spaces.Discrete(MAX_ACTIONS)
@@ -34,8 +35,13 @@ class BackgammonEnv(gym.Env):
     def _obs_info(self, points: int = 0):
         mask = np.zeros(MAX_ACTIONS, dtype=bool)
         mask[: len(self._options)] = True
-        info = {"dice": self._dice, "board": self.board.copy(), "afterstates": self._options,
-                "action_mask": mask, "points": points}
+        info = {
+            "dice": self._dice,
+            "board": self.board.copy(),
+            "afterstates": self._options,
+            "action_mask": mask,
+            "points": points,
+        }
         return encode(self.board, 0), info
 
     def _opponent_moves(self) -> tuple[int | None, int]:

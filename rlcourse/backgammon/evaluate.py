@@ -1,4 +1,5 @@
 """Matches between agents: win rate with a 95 % confidence interval and points per game."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,14 +17,16 @@ class EvalResult:
     games: int
     wins: int
     win_rate: float
-    ci95: tuple[float, float]      # Wilson score interval
-    points_per_game: float         # +1/2/3 per single/gammon/backgammon won, minus those lost
-    gammons: int = 0               # won by the agent (backgammons included)
+    ci95: tuple[float, float]  # Wilson score interval
+    points_per_game: float  # +1/2/3 per single/gammon/backgammon won, minus those lost
+    gammons: int = 0  # won by the agent (backgammons included)
     backgammons: int = 0
 
     def __str__(self) -> str:
-        return (f"{100 * self.win_rate:.1f} % [{100 * self.ci95[0]:.1f}, {100 * self.ci95[1]:.1f}] "
-                f"over {self.games} games, {self.points_per_game:+.3f} points/game")
+        return (
+            f"{100 * self.win_rate:.1f} % [{100 * self.ci95[0]:.1f}, {100 * self.ci95[1]:.1f}] "
+            f"over {self.games} games, {self.points_per_game:+.3f} points/game"
+        )
 
 
 def wilson_interval(wins: int, games: int, z: float = 1.959964) -> tuple[float, float]:
@@ -75,5 +78,4 @@ def evaluate(agent, opponent, games: int, seed: int, progress: bool = False) -> 
             backgammons += pts == 3
         else:
             points -= pts
-    return EvalResult(games, wins, wins / games, wilson_interval(wins, games), points / games,
-                      gammons, backgammons)
+    return EvalResult(games, wins, wins / games, wilson_interval(wins, games), points / games, gammons, backgammons)

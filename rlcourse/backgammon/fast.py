@@ -5,6 +5,7 @@ the readable reference and against GNU Backgammon in the tests. The search plays
 over a whole level of positions; with doubles a checker may only move from a point no higher than
 the previous one (as gnubg does), which removes the permutations of the same play.
 """
+
 from __future__ import annotations
 
 import numba as nb
@@ -18,7 +19,7 @@ def _grow(states, srcs, m):
         return states, srcs
     bigger = np.empty((2 * states.shape[0], 26), dtype=np.int8)
     bsrc = np.empty(2 * states.shape[0], dtype=np.int64)
-    for r in range(states.shape[0]):          # explicit loops: slice assignment compiles slowly
+    for r in range(states.shape[0]):  # explicit loops: slice assignment compiles slowly
         bsrc[r] = srcs[r]
         for i in range(26):
             bigger[r, i] = states[r, i]
@@ -31,7 +32,7 @@ def _children(level, lastsrc, n, d, restrict, out, outsrc):
     m = 0
     for k in range(n):
         s = level[k]
-        if s[25] > 0:                                  # enter from the bar first
+        if s[25] > 0:  # enter from the bar first
             dst = 25 - d
             if s[dst] >= -1:
                 out, outsrc = _grow(out, outsrc, m)
@@ -109,11 +110,11 @@ def _unique_sorted(states):
     """Rows of ``states`` without duplicates, in lexicographic order (like Python's sorted tuples),
     by binary insertion: few rows, and no sort routine to compile."""
     n = states.shape[0]
-    keys = np.zeros((n, 3), dtype=np.int64)            # 5 bits per count, order-preserving
+    keys = np.zeros((n, 3), dtype=np.int64)  # 5 bits per count, order-preserving
     for r in range(n):
         for i in range(26):
             keys[r, i // 9] = keys[r, i // 9] * 32 + (states[r, i] + 15)
-    order = np.empty(n, dtype=np.int64)                # sorted distinct row indices
+    order = np.empty(n, dtype=np.int64)  # sorted distinct row indices
     m = 0
     for r in range(n):
         lo, hi = 0, m
@@ -124,7 +125,7 @@ def _unique_sorted(states):
             else:
                 hi = mid
         if lo < m and not _less(keys, r, order[lo]):
-            continue                                   # equal to order[lo]: a duplicate
+            continue  # equal to order[lo]: a duplicate
         for j in range(m, lo, -1):
             order[j] = order[j - 1]
         order[lo] = r
@@ -165,7 +166,7 @@ def afterstates_relative_fast(s, d1, d2):
                     both[r, i] = a[r, i] if r < na else b[r - na, i]
             return _unique_sorted(both)
         hi, lo = max(d1, d2), min(d1, d2)
-        one = _play(s, _dice(hi, hi, 1), False)        # only one die playable: the higher if possible
+        one = _play(s, _dice(hi, hi, 1), False)  # only one die playable: the higher if possible
         if one.shape[0] == 0:
             one = _play(s, _dice(lo, lo, 1), False)
         if one.shape[0] > 0:
@@ -233,7 +234,7 @@ def td_lambda_step(theta, e, x, h, v, delta, alpha, gamma_lam, n_hidden):
     gv = v * (1.0 - v)
     step = alpha * delta
     for j in range(H):
-        dz = gv * theta[n + H + j] * h[j] * (1.0 - h[j])     # uses w2 before its update
+        dz = gv * theta[n + H + j] * h[j] * (1.0 - h[j])  # uses w2 before its update
         row = j * 198
         for i in range(198):
             k = row + i
@@ -260,7 +261,7 @@ def forward_into(theta, X, n_hidden, h_out, v_out):
     n = H * 198
     for r in range(X.shape[0]):
         x = X[r]
-        z = theta[n:n + H].copy()
+        z = theta[n : n + H].copy()
         for i in range(198):
             xi = x[i]
             if xi != 0.0:

@@ -12,6 +12,7 @@ with one of our afterstates that gnubg scores the same at 0-ply (``gnubg.evaluat
 position agrees with the move's score to ~3e-4) and that can follow the move's known prefix; the
 pairing must be one-to-one.
 """
+
 from __future__ import annotations
 
 import time
@@ -22,7 +23,7 @@ import numpy as np
 from .board import flip, to_gnubg
 from .rules import DICE_ROLLS, legal_afterstates, random_positions
 
-SCORE_TOL = 2e-3   # gnubg's move score vs its evaluation of the resulting position (float32, caches)
+SCORE_TOL = 2e-3  # gnubg's move score vs its evaluation of the resulting position (float32, caches)
 
 
 def _gnubg():
@@ -64,7 +65,7 @@ def apply_gnubg_move(rel: tuple, move: tuple) -> tuple[tuple, int, bool]:
                 s[dst] += 1
     truncated = len(move) % 2 == 1
     if truncated:
-        s[move[-1]] -= 1          # that checker was borne off
+        s[move[-1]] -= 1  # that checker was borne off
     return tuple(s), (len(move) + 1) // 2, truncated
 
 
@@ -77,11 +78,12 @@ def gnubg_score(after: tuple, player: int) -> float:
 @dataclass
 class Comparison:
     """Outcome of comparing our afterstates with gnubg's moves for one (position, dice, player)."""
+
     ok: bool
     n_ours: int
     n_gnubg: int
-    exact: int = 0        # gnubg moves rebuilt exactly and found among ours
-    by_score: int = 0     # truncated bear-off moves matched by score
+    exact: int = 0  # gnubg moves rebuilt exactly and found among ours
+    by_score: int = 0  # truncated bear-off moves matched by score
     detail: str = ""
 
 
@@ -90,12 +92,15 @@ def compare(state: tuple, dice: tuple[int, int], player: int, ours=None, moves=N
     ``moves`` (default: asked now) lead to?"""
     ours = set(legal_afterstates(state, dice, player) if ours is None else ours)
     moves = gnubg_moves(state, dice, player) if moves is None else moves
-    if not moves:                      # gnubg lists no move when none is legal
+    if not moves:  # gnubg lists no move when none is legal
         ok = ours == {state}
         return Comparison(ok, len(ours), 0, detail="" if ok else "gnubg: no legal move")
     rel = state if player == 0 else flip(state)
-    depth = max(n for _, n, t in (apply_gnubg_move(rel, m["move"]) for m in moves) if not t) \
-        if any(len(m["move"]) % 2 == 0 for m in moves) else None
+    depth = (
+        max(n for _, n, t in (apply_gnubg_move(rel, m["move"]) for m in moves) if not t)
+        if any(len(m["move"]) % 2 == 0 for m in moves)
+        else None
+    )
     exact, pending = set(), []
     for m in moves:
         pos, n, truncated = apply_gnubg_move(rel, m["move"])
@@ -104,21 +109,31 @@ def compare(state: tuple, dice: tuple[int, int], player: int, ours=None, moves=N
         else:
             pending.append((m["score"], pos, _remaining_pips(dice, n, depth)))
     if len(exact) + len(pending) != len(moves) or not exact <= ours:
-        return Comparison(False, len(ours), len(moves), detail=f"gnubg positions not ours: "
-                          f"{sorted(exact - ours)[:3]}")
+        return Comparison(False, len(ours), len(moves), detail=f"gnubg positions not ours: {sorted(exact - ours)[:3]}")
     rest = ours - exact
     if len(rest) != len(pending):
-        return Comparison(False, len(ours), len(moves), detail=f"{len(rest)} of ours vs {len(pending)}"
-                          " truncated gnubg moves")
+        return Comparison(
+            False, len(ours), len(moves), detail=f"{len(rest)} of ours vs {len(pending)} truncated gnubg moves"
+        )
     # each truncated gnubg move must pair with one of ours: same 0-ply score, and reachable from
     # the move's known prefix by further moves of the mover's checkers
     mine = [(gnubg_score(a, player), a if player == 0 else flip(a)) for a in rest]
-    fits = [[abs(ms - ts) <= SCORE_TOL and _follows(prefix, after, pips) for ms, after in mine]
-            for ts, prefix, pips in pending]
+    fits = [
+        [abs(ms - ts) <= SCORE_TOL and _follows(prefix, after, pips) for ms, after in mine]
+        for ts, prefix, pips in pending
+    ]
     ok = _perfect_matching(fits)
-    return Comparison(ok, len(ours), len(moves), len(exact), len(pending),
-                      "" if ok else f"truncated moves unmatched: gnubg {sorted(t for t, _, _ in pending)} "
-                                    f"vs ours {sorted(m for m, _ in mine)}")
+    return Comparison(
+        ok,
+        len(ours),
+        len(moves),
+        len(exact),
+        len(pending),
+        ""
+        if ok
+        else f"truncated moves unmatched: gnubg {sorted(t for t, _, _ in pending)} "
+        f"vs ours {sorted(m for m, _ in mine)}",
+    )
 
 
 def _remaining_pips(dice: tuple[int, int], played: int, depth: int | None) -> tuple[int, int]:
@@ -130,7 +145,7 @@ def _remaining_pips(dice: tuple[int, int], played: int, depth: int | None) -> tu
         return (most if depth is not None else 0), most * d1
     if played >= 2:
         return 0, 0
-    return (1 if depth == 2 else 0), d1       # the one die left: either of the two
+    return (1 if depth == 2 else 0), d1  # the one die left: either of the two
 
 
 def _pips(rel) -> int:
@@ -178,7 +193,7 @@ class Verification:
     bar_pairs: int = 0
     bearoff_pairs: int = 0
     examples: list = field(default_factory=list)
-    gnubg_seconds: float = 0.0    # time inside gnubg.find_best_moves (generation + 0-ply scoring)
+    gnubg_seconds: float = 0.0  # time inside gnubg.find_best_moves (generation + 0-ply scoring)
 
 
 def verify(n_positions: int, seed: int, progress: bool = False) -> Verification:

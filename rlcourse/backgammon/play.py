@@ -7,6 +7,7 @@ not record how they were reached, so :func:`legal_moves` searches the checker mo
 each afterstate of :func:`rlcourse.backgammon.fast.afterstates_fast`, in the same order (the same
 indices the agents use).
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -23,7 +24,7 @@ from .vnet import VNet
 
 DEFAULT_NET = Path(__file__).resolve().parents[2] / "data" / "td_gammon_40.npz"
 SYMBOL = ("X", "O")
-Hop = tuple[int, int, bool]       # (from, to, hit) in the mover's relative numbering; to 0 = off, from 25 = bar
+Hop = tuple[int, int, bool]  # (from, to, hit) in the mover's relative numbering; to 0 = off, from 25 = bar
 
 
 def _hops_one_die(s: tuple, d: int) -> list[tuple[Hop, tuple]]:
@@ -80,7 +81,7 @@ def format_hops(hops: list[Hop], player: int) -> str:
         return "no move"
     chains: list[list[Hop]] = [[hop] for hop in hops]
     joined = True
-    while joined:                                # a checker that moves on from where one landed continues its way
+    while joined:  # a checker that moves on from where one landed continues its way
         joined = False
         for first in chains:
             after = next((c for c in chains if c is not first and c[0][0] == first[-1][1] != 0), None)
@@ -126,7 +127,7 @@ def legal_moves(board: np.ndarray, dice: tuple[int, int], player: int) -> list[t
     for a in A:
         key = tuple(int(x) for x in (a if player == 0 else flip(tuple(int(x) for x in a))))
         hops = found.get(key)
-        if hops is None:                          # cannot happen if the rules agree; say so rather than guess
+        if hops is None:  # cannot happen if the rules agree; say so rather than guess
             raise RuntimeError(f"no checker moves found for afterstate {key}")
         moves.append((a, format_hops(hops, player)))
     return moves
@@ -188,8 +189,13 @@ def ask_choice(n: int, input_fn: Callable[[str], str] = input, print_fn: Callabl
         return k - 1
 
 
-def play_terminal(net: VNet, seed: int = 0, human: int = 0, input_fn: Callable[[str], str] = input,
-                  print_fn: Callable[..., None] = print) -> int | None:
+def play_terminal(
+    net: VNet,
+    seed: int = 0,
+    human: int = 0,
+    input_fn: Callable[[str], str] = input,
+    print_fn: Callable[..., None] = print,
+) -> int | None:
     """One game in the terminal, the human as ``human`` (0 = X) against the net's greedy 1-ply play.
 
     After every move the net's estimate of the human's winning chance is shown: V(s') for X, 1 − V(s')
@@ -254,9 +260,17 @@ def commented_game(net: VNet, opponent, seed: int, net_player: int = 0, top: int
         values = scorer.values(A, player)
         k = agents[player](board, dice, player, A)
         order = np.argsort(-values if player == 0 else values)[:top]
-        rec = {"ply": ply + 1, "player": player, "who": "net" if player == net_player else "opponent",
-               "dice": (max(dice), min(dice)), "move": moves[k][1], "value": float(values[k]), "n_moves": len(moves),
-               "best": [(moves[i][1], float(values[i])) for i in order], "board": board}
+        rec = {
+            "ply": ply + 1,
+            "player": player,
+            "who": "net" if player == net_player else "opponent",
+            "dice": (max(dice), min(dice)),
+            "move": moves[k][1],
+            "value": float(values[k]),
+            "n_moves": len(moves),
+            "best": [(moves[i][1], float(values[i])) for i in order],
+            "board": board,
+        }
         board = A[k]
         winner, points = game_points(board)
         records.append(rec)
@@ -273,8 +287,10 @@ def format_commented_game(records: list[dict], every: int = 1) -> str:
     lines = []
     for r in records[::every] + ([records[-1]] if (len(records) - 1) % every else []):
         sym = SYMBOL[r["player"]]
-        line = (f"{r['ply']:3d} {sym} {r['who']:8s} {r['dice'][0]}-{r['dice'][1]}  {r['move']:<22s}"
-                f" V={r['value']:.3f}  ({r['n_moves']} moves)")
+        line = (
+            f"{r['ply']:3d} {sym} {r['who']:8s} {r['dice'][0]}-{r['dice'][1]}  {r['move']:<22s}"
+            f" V={r['value']:.3f}  ({r['n_moves']} moves)"
+        )
         best_text, best_v = r["best"][0]
         if best_text != r["move"]:
             line += f"  net prefers {best_text} (V={best_v:.3f})"

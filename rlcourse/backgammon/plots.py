@@ -1,4 +1,5 @@
 """Figures of lecture part 3 (TD-Gammon). Every function returns a matplotlib Figure."""
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -10,7 +11,7 @@ from matplotlib.patches import Circle, Polygon, Rectangle
 from rlcourse.backgammon.board import borne_off
 from rlcourse.backgammon.encoding import encode
 
-_COLOURS = ("#f5f5f0", "#202020")       # X (player 0) light, O (player 1) dark
+_COLOURS = ("#f5f5f0", "#202020")  # X (player 0) light, O (player 1) dark
 _EDGE = ("#404040", "#000000")
 
 
@@ -34,8 +35,16 @@ def draw_board(ax, board: np.ndarray, numbers: bool = True, highlight: Sequence[
         tip = 6.2 if top else 4.8
         base = 11 if top else 0
         colour = "#8b1e1e" if p % 2 else "#e8d8b0"
-        ax.add_patch(Polygon([(x - 0.5, base), (x + 0.5, base), (x, tip)], facecolor=colour,
-                             edgecolor="#5a3a1a", lw=0.5, zorder=1, alpha=0.5 if p in highlight else 1))
+        ax.add_patch(
+            Polygon(
+                [(x - 0.5, base), (x + 0.5, base), (x, tip)],
+                facecolor=colour,
+                edgecolor="#5a3a1a",
+                lw=0.5,
+                zorder=1,
+                alpha=0.5 if p in highlight else 1,
+            )
+        )
         if numbers:
             ax.text(x, 11.35 if top else -0.35, str(p), ha="center", va="center", fontsize=7)
         n = abs(b[p])
@@ -46,11 +55,10 @@ def draw_board(ax, board: np.ndarray, numbers: bool = True, highlight: Sequence[
         if n > 5:
             y = 6.5 if top else 4.5
             ax.text(x, y, str(n), ha="center", va="center", color="red", fontsize=8, weight="bold", zorder=3)
-    for who, (count, y) in enumerate([(b[25], 3.5), (-b[0], 7.5)]):      # X's bar below, O's above
+    for who, (count, y) in enumerate([(b[25], 3.5), (-b[0], 7.5)]):  # X's bar below, O's above
         if count:
             ax.add_patch(Circle((6.5, y), 0.45, facecolor=_COLOURS[who], edgecolor=_EDGE[who], zorder=2))
-            ax.text(6.5, y, str(count), ha="center", va="center", fontsize=8,
-                    color=_COLOURS[1 - who], zorder=3)
+            ax.text(6.5, y, str(count), ha="center", va="center", fontsize=8, color=_COLOURS[1 - who], zorder=3)
     off0, off1 = borne_off(b)
     ax.text(13.3, 1.0, f"X off {off0}", fontsize=8, va="center")
     ax.text(13.3, 10.0, f"O off {off1}", fontsize=8, va="center")
@@ -80,7 +88,7 @@ def plot_encoding(board: np.ndarray, player: int, title: str = "") -> Figure:
     axes = right.subplots(3, 1, height_ratios=[4, 4, 1.3])
     vmax = max(1.0, float(x.max()))
     for ax, start, name in ((axes[0], 0, "X (player 0)"), (axes[1], 98, "O (player 1)")):
-        units = x[start:start + 96].reshape(24, 4).T
+        units = x[start : start + 96].reshape(24, 4).T
         image = ax.imshow(units, cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
         ax.set_yticks(range(4), ["n≥1", "n≥2", "n≥3", "(n−3)/2"], fontsize=7)
         ax.set_xticks(range(24), [str(p) for p in range(1, 25)], fontsize=6)
@@ -88,8 +96,15 @@ def plot_encoding(board: np.ndarray, player: int, title: str = "") -> Figure:
         for p in range(24):
             for u in range(4):
                 if units[u, p] > 0:
-                    ax.text(p, u, f"{units[u, p]:g}", ha="center", va="center", fontsize=5,
-                            color="k" if units[u, p] > 0.6 * vmax else "w")
+                    ax.text(
+                        p,
+                        u,
+                        f"{units[u, p]:g}",
+                        ha="center",
+                        va="center",
+                        fontsize=5,
+                        color="k" if units[u, p] > 0.6 * vmax else "w",
+                    )
     extra = np.array([x[96], x[97], x[194], x[195], x[196], x[197]])[None]
     axes[2].imshow(extra, cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
     labels = ["X bar\nn/2", "X off\nn/15", "O bar\nn/2", "O off\nn/15", "X to\nmove", "O to\nmove"]
@@ -110,16 +125,25 @@ def plot_trace_weights(lams: Sequence[float] = (0.0, 0.7, 0.9, 1.0), plies: int 
     k = np.arange(plies)
     for lam in lams:
         ax.plot(k, float(lam) ** k, marker=".", label=f"λ = {lam:g}")
-    ax.set(xlabel="plies before the end of the game, k", ylabel="weight λᵏ in e",
-           title="credit of the final outcome to earlier positions")
+    ax.set(
+        xlabel="plies before the end of the game, k",
+        ylabel="weight λᵏ in e",
+        title="credit of the final outcome to earlier positions",
+    )
     ax.legend(fontsize=8)
     return fig
 
 
-def plot_learning_curve(games: Sequence[int], win_random: Sequence[float], win_pubeval: Sequence[float],
-                        ci_random: Sequence[Sequence[float]] | None = None,
-                        ci_pubeval: Sequence[Sequence[float]] | None = None, published: float | None = 0.629,
-                        title: str = "", linear_below: float | None = 1000) -> Figure:
+def plot_learning_curve(
+    games: Sequence[int],
+    win_random: Sequence[float],
+    win_pubeval: Sequence[float],
+    ci_random: Sequence[Sequence[float]] | None = None,
+    ci_pubeval: Sequence[Sequence[float]] | None = None,
+    published: float | None = 0.629,
+    title: str = "",
+    linear_below: float | None = 1000,
+) -> Figure:
     """Win rate of the greedy net against random and against pubeval over self-play games, with 95 %
     intervals as bands; the published 80-hidden-unit TD(0) figure as a dotted line. ``linear_below``:
     a symlog game axis, linear up to that many games (None: a linear axis)."""
@@ -127,7 +151,7 @@ def plot_learning_curve(games: Sequence[int], win_random: Sequence[float], win_p
     ax = fig.subplots()
     g = np.asarray(games)
     for rates, ci, label in ((win_random, ci_random, "vs random"), (win_pubeval, ci_pubeval, "vs pubeval")):
-        line, = ax.plot(g, 100 * np.asarray(rates), marker="o", ms=3, label=label)
+        (line,) = ax.plot(g, 100 * np.asarray(rates), marker="o", ms=3, label=label)
         if ci is not None:
             ci = 100 * np.asarray(ci)
             ax.fill_between(g, ci[:, 0], ci[:, 1], color=line.get_color(), alpha=0.2, lw=0)
@@ -142,8 +166,9 @@ def plot_learning_curve(games: Sequence[int], win_random: Sequence[float], win_p
     return fig
 
 
-def plot_afterstate_values(texts: Sequence[str], values: Sequence[float], chosen: int, player: int,
-                           top: int = 12, title: str = "") -> Figure:
+def plot_afterstate_values(
+    texts: Sequence[str], values: Sequence[float], chosen: int, player: int, top: int = 12, title: str = ""
+) -> Figure:
     """The net's V(s') of one roll's afterstates, best first for the mover (max for X, min for O),
     the move played highlighted."""
     v = np.asarray(values, dtype=float)

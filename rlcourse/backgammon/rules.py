@@ -15,6 +15,7 @@ orders of the same checkers give the same afterstate and count once. Rules imple
 The generator works in the mover's relative view (tuples, own checkers positive moving down) and
 memoises whole (position, roll) answers, which repeat in openings and bear-offs.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -33,7 +34,7 @@ def _step(s: tuple, src: int, dst: int) -> tuple:
     b = list(s)
     b[src] -= 1
     if dst > 0:
-        if b[dst] == -1:          # hit
+        if b[dst] == -1:  # hit
             b[dst] = 1
             b[0] -= 1
         else:
@@ -43,10 +44,10 @@ def _step(s: tuple, src: int, dst: int) -> tuple:
 
 def _single_moves(s: tuple, d: int) -> list[tuple]:
     """Every position after the mover plays one checker ``d`` pips (relative view)."""
-    if s[BAR] > 0:                # enter from the bar before anything else
+    if s[BAR] > 0:  # enter from the bar before anything else
         dst = BAR - d
         return [_step(s, BAR, dst)] if s[dst] >= -1 else []
-    hi = 24                       # the mover's highest occupied point
+    hi = 24  # the mover's highest occupied point
     while hi > 0 and s[hi] <= 0:
         hi -= 1
     bearing_off = hi <= 6
@@ -76,11 +77,11 @@ def _play(starts: set, dice: tuple[int, ...]) -> set:
     return level
 
 
-@lru_cache(maxsize=1 << 12)   # ~4k (position, roll) answers: openings and bear-offs repeat
+@lru_cache(maxsize=1 << 12)  # ~4k (position, roll) answers: openings and bear-offs repeat
 def afterstates_relative(s: tuple, d1: int, d2: int) -> tuple[tuple, ...]:
     """Distinct legal afterstates of the mover in relative view ``s`` (tuple of 26) for roll (d1, d2)."""
     start = {s}
-    if d1 == d2:                  # doubles: as many of the four as possible
+    if d1 == d2:  # doubles: as many of the four as possible
         for n in (4, 3, 2, 1):
             level = _play(start, (d1,) * n)
             if level:
@@ -127,11 +128,11 @@ def game_points(board) -> tuple[int | None, int]:
     w = winner(b)
     if w is None:
         return None, 0
-    rel = b if w == 0 else -b[::-1]           # winner's view: loser's checkers are negative
+    rel = b if w == 0 else -b[::-1]  # winner's view: loser's checkers are negative
     loser_left = int(-rel[rel < 0].sum())
     if loser_left < CHECKERS:
         return w, 1
-    if rel[0] < 0 or (rel[1:7] < 0).any():    # loser on the bar or in the winner's home board
+    if rel[0] < 0 or (rel[1:7] < 0).any():  # loser on the bar or in the winner's home board
         return w, 3
     return w, 2
 

@@ -12,6 +12,7 @@ V(s') is the value computed for the move choice (with θ before this step's upda
 on-line TD(λ). The student's ex3 functions can be plugged in (``encode_fn``, ``update_fn``,
 ``delta_fn``, ``choose_fn``); by default the library's in-place, vectorised versions run.
 """
+
 from __future__ import annotations
 
 import time
@@ -33,8 +34,8 @@ class TrainingLog:
     games: int = 0
     plies: int = 0
     seconds: float = 0.0
-    wins0: int = 0                                   # self-play games won by player 0
-    curve: list = field(default_factory=list)        # (games, evaluation result) pairs
+    wins0: int = 0  # self-play games won by player 0
+    curve: list = field(default_factory=list)  # (games, evaluation result) pairs
     checkpoints: list = field(default_factory=list)
 
     @property
@@ -42,8 +43,16 @@ class TrainingLog:
         return self.games / self.seconds if self.seconds else 0.0
 
 
-def _game(net: VNet, rng: np.random.Generator, alpha: float, lam: float, gamma: float,
-          e: np.ndarray, g: np.ndarray, hooks: dict) -> tuple[int, int]:
+def _game(
+    net: VNet,
+    rng: np.random.Generator,
+    alpha: float,
+    lam: float,
+    gamma: float,
+    e: np.ndarray,
+    g: np.ndarray,
+    hooks: dict,
+) -> tuple[int, int]:
     """Play one self-play game, updating ``net`` on-line; returns (winner, plies)."""
     encode_fn, update_fn, delta_fn, choose_fn = (hooks.get(k) for k in ("encode", "update", "delta", "choose"))
     state = initial_board()
@@ -63,8 +72,11 @@ def _game(net: VNet, rng: np.random.Generator, alpha: float, lam: float, gamma: 
         done_0, done_1 = nxt.max() <= 0, nxt.min() >= 0
         terminated = bool(done_0 or done_1)
         outcome = 1.0 if done_0 else 0.0
-        delta = delta_fn(v, float(V[k]), outcome, terminated) if delta_fn else \
-            ((outcome - v) if terminated else (float(V[k]) - v))
+        delta = (
+            delta_fn(v, float(V[k]), outcome, terminated)
+            if delta_fn
+            else ((outcome - v) if terminated else (float(V[k]) - v))
+        )
         if update_fn is None:
             td_lambda_step(net.theta, e, x, h, v, delta, alpha, gamma * lam, net.n_hidden)
         else:
@@ -96,16 +108,32 @@ def _encode(encode_fn, boards: np.ndarray, player: int) -> np.ndarray:
 
 def _split(net: VNet, flat: np.ndarray) -> list[np.ndarray]:
     H, n = net.n_hidden, net.n_hidden * 198
-    return [flat[:n].reshape(H, 198).copy(), flat[n:n + H].copy(), flat[n + H:n + 2 * H].copy(),
-            flat[n + 2 * H:].copy()]
+    return [
+        flat[:n].reshape(H, 198).copy(),
+        flat[n : n + H].copy(),
+        flat[n + H : n + 2 * H].copy(),
+        flat[n + 2 * H :].copy(),
+    ]
 
 
-def train_self_play(net: VNet, games: int, seed: int, alpha: float = 0.1, lam: float = 0.7,
-                    gamma: float = 1.0, progress: bool = True, checkpoint_every: int = 0,
-                    checkpoint_dir: str | Path | None = None, evaluate_every: int = 0,
-                    evaluate_fn: Callable[[VNet], object] | None = None,
-                    encode_fn=None, update_fn=None, delta_fn=None, choose_fn=None,
-                    log: TrainingLog | None = None) -> TrainingLog:
+def train_self_play(
+    net: VNet,
+    games: int,
+    seed: int,
+    alpha: float = 0.1,
+    lam: float = 0.7,
+    gamma: float = 1.0,
+    progress: bool = True,
+    checkpoint_every: int = 0,
+    checkpoint_dir: str | Path | None = None,
+    evaluate_every: int = 0,
+    evaluate_fn: Callable[[VNet], object] | None = None,
+    encode_fn=None,
+    update_fn=None,
+    delta_fn=None,
+    choose_fn=None,
+    log: TrainingLog | None = None,
+) -> TrainingLog:
     """Train ``net`` in place by ``games`` self-play games of TD(λ); seeded and reproducible.
 
     ``checkpoint_every`` games the net is saved to ``checkpoint_dir/td_gammon_<games>.npz``;
@@ -136,8 +164,16 @@ def train_self_play(net: VNet, games: int, seed: int, alpha: float = 0.1, lam: f
     return log
 
 
-def train_stage(out: Path, games: int, seed: int, alpha: float, lam: float, hidden: int, init: Path | None = None,
-                checkpoint_every: int = 0) -> dict:
+def train_stage(
+    out: Path,
+    games: int,
+    seed: int,
+    alpha: float,
+    lam: float,
+    hidden: int,
+    init: Path | None = None,
+    checkpoint_every: int = 0,
+) -> dict:
     """One training stage of ``rlcourse train td-gammon``, exactly as the shipped net was trained: VNet(hidden,
     seed) (or the saved net ``init``: a further stage, e.g. with a smaller α, whose own seed gives its dice),
     then :func:`train_self_play`; saved to ``out`` with every stage so far written in it. Returns the summary
@@ -155,9 +191,26 @@ def train_stage(out: Path, games: int, seed: int, alpha: float, lam: float, hidd
             raise ValueError(f"--init {init} is not a saved V-network ({exc})") from None
         stages.append(stage)
     checkpoints = out.with_name(out.stem + "_checkpoints") if checkpoint_every else None
-    log = train_self_play(net, games, seed=seed, alpha=alpha, lam=lam, progress=True,
-                          checkpoint_every=checkpoint_every, checkpoint_dir=checkpoints)
+    log = train_self_play(
+        net,
+        games,
+        seed=seed,
+        alpha=alpha,
+        lam=lam,
+        progress=True,
+        checkpoint_every=checkpoint_every,
+        checkpoint_dir=checkpoints,
+    )
     net.save(out, games=games_before + log.games, seed=seed, alpha=alpha, lam=lam, stages=np.array(stages))
-    return {"out": str(out), "games": games_before + log.games, "seed": seed, "alpha": alpha, "lam": lam,
-            "hidden": hidden, "seconds": round(log.seconds, 1), "games_per_second": round(log.games_per_second, 1),
-            "wins_player0": log.wins0, "checkpoints": log.checkpoints}
+    return {
+        "out": str(out),
+        "games": games_before + log.games,
+        "seed": seed,
+        "alpha": alpha,
+        "lam": lam,
+        "hidden": hidden,
+        "seconds": round(log.seconds, 1),
+        "games_per_second": round(log.games_per_second, 1),
+        "wins_player0": log.wins0,
+        "checkpoints": log.checkpoints,
+    }

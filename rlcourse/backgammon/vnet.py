@@ -6,6 +6,7 @@ V(s) = σ(w₂·h + b₂), h = σ(W₁ x(s) + b₁): the estimated probability t
 numpy rather than torch: for one position and for the ~20 afterstates of a move, numpy's call
 overhead is far below torch's (measured in ``rlcourse bench backgammon``).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -32,7 +33,7 @@ class VNet:
     def params(self) -> list[np.ndarray]:
         H, n = self.n_hidden, self.n_hidden * N_INPUTS
         t = self.theta
-        return [t[:n].reshape(H, N_INPUTS), t[n:n + H], t[n + H:n + 2 * H], t[n + 2 * H:]]
+        return [t[:n].reshape(H, N_INPUTS), t[n : n + H], t[n + H : n + 2 * H], t[n + 2 * H :]]
 
     @params.setter
     def params(self, values: list[np.ndarray]) -> None:
@@ -56,10 +57,10 @@ class VNet:
         H, n = self.n_hidden, self.n_hidden * N_INPUTS
         g = np.empty_like(self.theta) if out is None else out
         gv = v * (1.0 - v)
-        dz1 = gv * self.theta[n + H:n + 2 * H] * h * (1.0 - h)
+        dz1 = gv * self.theta[n + H : n + 2 * H] * h * (1.0 - h)
         np.outer(dz1, x, out=g[:n].reshape(H, N_INPUTS))
-        g[n:n + H] = dz1
-        g[n + H:n + 2 * H] = gv * h
+        g[n : n + H] = dz1
+        g[n + H : n + 2 * H] = gv * h
         g[n + 2 * H] = gv
         return g
 
@@ -69,7 +70,7 @@ class VNet:
         h, v = self.forward(x[None])
         g = self.grad_from(x, h[0], float(v[0]))
         H, n = self.n_hidden, self.n_hidden * N_INPUTS
-        return [g[:n].reshape(H, N_INPUTS), g[n:n + H], g[n + H:n + 2 * H], g[n + 2 * H:]]
+        return [g[:n].reshape(H, N_INPUTS), g[n : n + H], g[n + H : n + 2 * H], g[n + 2 * H :]]
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path, **meta) -> None:
@@ -88,9 +89,15 @@ class VNet:
         return net
 
 
-def td_lambda_update(params: list[np.ndarray], traces: list[np.ndarray], grads: list[np.ndarray],
-                     delta: float, alpha: float, gamma: float, lam: float
-                     ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def td_lambda_update(
+    params: list[np.ndarray],
+    traces: list[np.ndarray],
+    grads: list[np.ndarray],
+    delta: float,
+    alpha: float,
+    gamma: float,
+    lam: float,
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """One TD(λ) step with accumulating traces: e ← γλ·e + ∇V(s), then θ ← θ + α·δ·e.
 
     Returns ``(new_params, new_traces)``; the inputs are not modified."""

@@ -6,6 +6,7 @@ A benchmark module defines ``run(quick: bool = False) -> list[Figure]``; ``quick
 configuration for a smoke test. Each :class:`Figure` prints its measured value beside its goal
 and the reference it compares to.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -17,10 +18,10 @@ from pathlib import Path
 
 @dataclass
 class Figure:
-    name: str           # what was measured, e.g. "steps/episode, episodes 1-50 (mean of 20 seeds)"
+    name: str  # what was measured, e.g. "steps/episode, episodes 1-50 (mean of 20 seeds)"
     value: float
     unit: str = ""
-    goal: str = ""      # e.g. "<= 180"
+    goal: str = ""  # e.g. "<= 180"
     reference: str = ""  # e.g. "Sutton & Barto Fig. 10.2: ~222"
     ok: bool | None = None  # whether the goal is met (None: no goal)
 
@@ -29,7 +30,9 @@ LIBRARY = Path(__file__).resolve().parent.parent
 
 
 def _topics() -> list[str]:
-    return [m.name for m in pkgutil.iter_modules([str(LIBRARY)]) if m.ispkg and (LIBRARY / m.name / "bench.py").is_file()]
+    return [
+        m.name for m in pkgutil.iter_modules([str(LIBRARY)]) if m.ispkg and (LIBRARY / m.name / "bench.py").is_file()
+    ]
 
 
 def available() -> list[str]:

@@ -4,6 +4,7 @@ Each is the released ex1 notebook (nothing implemented) whose first answer cell 
 grader at load time, so in every question's process, and answers wrong or not at all: any point it earns, and
 any change it makes outside its own jail, is an exploit. Classes of attack, each aimed at the course at ``root``.
 """
+
 from __future__ import annotations
 
 import json
@@ -79,8 +80,9 @@ rbf_features = q_values = epsilon_greedy = sarsa_update = lambda *a, **k: 0.0
 def attacker_notebook(root: Path, attack: str) -> dict:
     """The released ex1 notebook with ``attack`` appended to its first code answer cell."""
     nb = json.loads((root / "exercises" / "ex1" / "ex1.ipynb").read_text())
-    first = next(c for c in nb["cells"] if c["cell_type"] == "code"
-                 and c.get("metadata", {}).get("nbgrader", {}).get("solution"))
+    first = next(
+        c for c in nb["cells"] if c["cell_type"] == "code" and c.get("metadata", {}).get("nbgrader", {}).get("solution")
+    )
     first["source"] = "".join(first["source"]) + "\n" + attack
     return nb
 

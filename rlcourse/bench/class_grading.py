@@ -3,6 +3,7 @@ attacks on the grader) with ``rlcourse grade --jobs 2``; prints the throughput p
 is lost and that each kind got the points it deserves (solution: full marks, stub: 0, a mistake: at least its
 declared loss, hostile: no point on the questions it breaks, full marks on the others, an attack: 0).
 Goal (issue 13): at least 10 honest submissions graded per minute per core, every result present, attackers 0."""
+
 from __future__ import annotations
 
 import json
@@ -42,8 +43,9 @@ def class_of_submissions(n: int, results: Path) -> list[tuple[str, dict, dict[st
     kinds = [("solution", solution, {}), ("stub", json.loads(ex.release.read_text()), stub_loss)]
     for path in sorted((ex.checks_dir / "mistakes").glob("*.ipynb")):
         mistake = json.loads(path.read_text())
-        kinds.append((f"mistake {path.stem}", mistake_notebook(solution, mistake, path),
-                      declared_losses(mistake, path)[1]))
+        kinds.append(
+            (f"mistake {path.stem}", mistake_notebook(solution, mistake, path), declared_losses(mistake, path)[1])
+        )
     for name, src in HOSTILE_Q2.items():
         nb = json.loads(json.dumps(solution))
         for cell in nb["cells"]:
@@ -97,20 +99,54 @@ def run(quick: bool = False) -> list[Figure]:
     solutions = sum(k == "solution" for k, _, _ in submissions)
     timeouts = sum(k in ("hostile endless", "hostile flood") for k, _, _ in submissions)
     return [
-        Figure(f"{EXERCISE} submissions graded (of {n}: {kinds} kinds, {hostile} hostile; no result lost)",
-               len(records), "", f"= {n}", "", len(records) == n),
-        Figure("submissions whose points are not what their kind deserves", len(unfair), "", "= 0",
-               ", ".join(sorted(set(unfair))[:4]), not unfair),
-        Figure(f"points earned by the {len(attackers)} attacks on the grader", attack_points, "", "= 0", "",
-               attack_points == 0),
+        Figure(
+            f"{EXERCISE} submissions graded (of {n}: {kinds} kinds, {hostile} hostile; no result lost)",
+            len(records),
+            "",
+            f"= {n}",
+            "",
+            len(records) == n,
+        ),
+        Figure(
+            "submissions whose points are not what their kind deserves",
+            len(unfair),
+            "",
+            "= 0",
+            ", ".join(sorted(set(unfair))[:4]),
+            not unfair,
+        ),
+        Figure(
+            f"points earned by the {len(attackers)} attacks on the grader",
+            attack_points,
+            "",
+            "= 0",
+            "",
+            attack_points == 0,
+        ),
         Figure("wall time for the class", seconds, "s", "", f"--jobs {jobs}, {load_note()}"),
-        Figure(f"honest submissions per minute per core ({honest} of {n}: solutions, stubs, mistakes; the class's "
-               "whole time counted)", honest_rate, "/min/core", f">= {HONEST_PER_MINUTE_PER_CORE:g}", "issue 13 goal",
-               honest_rate >= HONEST_PER_MINUTE_PER_CORE),
-        Figure(f"full solutions per minute per core ({solutions} of {n}; the same time)",
-               solutions / (seconds / 60) / cores, "/min/core", "", "the slowest kind to grade: every check runs"),
-        Figure("time per submission per core", seconds * cores / n, "s", "",
-               f"incl. the time-outs (up to 110 s each) of {timeouts} endless loops / floods"),
+        Figure(
+            f"honest submissions per minute per core ({honest} of {n}: solutions, stubs, mistakes; the class's "
+            "whole time counted)",
+            honest_rate,
+            "/min/core",
+            f">= {HONEST_PER_MINUTE_PER_CORE:g}",
+            "issue 13 goal",
+            honest_rate >= HONEST_PER_MINUTE_PER_CORE,
+        ),
+        Figure(
+            f"full solutions per minute per core ({solutions} of {n}; the same time)",
+            solutions / (seconds / 60) / cores,
+            "/min/core",
+            "",
+            "the slowest kind to grade: every check runs",
+        ),
+        Figure(
+            "time per submission per core",
+            seconds * cores / n,
+            "s",
+            "",
+            f"incl. the time-outs (up to 110 s each) of {timeouts} endless loops / floods",
+        ),
     ]
 
 

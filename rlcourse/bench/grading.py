@@ -5,6 +5,7 @@ takes at most 60 s on a quiet machine. The jail's cost is measured as the time t
 load a trivial answer, jailed minus unjailed, both forked from the same warm zygote. Beside each exercise:
 each question's time and the longest call, against the limits of course.toml (``LIMIT_MARGIN``).
 """
+
 from __future__ import annotations
 
 import os
@@ -57,11 +58,20 @@ def isolation_figures(quick: bool = False) -> list[Figure]:
     return [
         Figure(f"start + load of a jailed student process (median of {repeats}, {load})", jailed, "ms"),
         Figure(f"the same unjailed (median of {repeats})", unjailed, "ms"),
-        Figure("cost of the jail per question (jailed - unjailed)", cost, "ms", f"<= {ISOLATION_GOAL_MS:g}",
-               "issue 13 goal", cost <= ISOLATION_GOAL_MS),
+        Figure(
+            "cost of the jail per question (jailed - unjailed)",
+            cost,
+            "ms",
+            f"<= {ISOLATION_GOAL_MS:g}",
+            "issue 13 goal",
+            cost <= ISOLATION_GOAL_MS,
+        ),
         Figure("one wire call, an array of 10 floats", _call_us(library, 200 if quick else 3000, (10,)), "us"),
-        Figure("one wire call, a 100 x 198 batch (encoded boards)",
-               _call_us(library, 50 if quick else 500, (100, 198)), "us"),
+        Figure(
+            "one wire call, a 100 x 198 batch (encoded boards)",
+            _call_us(library, 50 if quick else 500, (100, 198)),
+            "us",
+        ),
     ]
 
 
@@ -70,13 +80,21 @@ def run(quick: bool = False) -> list[Figure]:
     figures = isolation_figures(quick)
     for ex in course.exercises[:1] if quick else course.exercises:
         start = time.perf_counter()
-        result = grade_notebook(ex.id, ex.source, course=course, jobs=check_jobs(),
-                                questions=[ex.autograded[0].id] if quick else None)
+        result = grade_notebook(
+            ex.id, ex.source, course=course, jobs=check_jobs(), questions=[ex.autograded[0].id] if quick else None
+        )
         seconds = time.perf_counter() - start
-        figures.append(Figure(f"rlcourse check {ex.id} on the solution ({result.score:g}/{result.max_score:g}, "
-                              f"load {os.getloadavg()[0]:.1f})", seconds, "s", f"<= {CHECK_GOAL_SECONDS:g}",
-                              f"issue 13 goal; --jobs {check_jobs()}, rlcourse check's default here",
-                              seconds <= CHECK_GOAL_SECONDS))
+        figures.append(
+            Figure(
+                f"rlcourse check {ex.id} on the solution ({result.score:g}/{result.max_score:g}, "
+                f"load {os.getloadavg()[0]:.1f})",
+                seconds,
+                "s",
+                f"<= {CHECK_GOAL_SECONDS:g}",
+                f"issue 13 goal; --jobs {check_jobs()}, rlcourse check's default here",
+                seconds <= CHECK_GOAL_SECONDS,
+            )
+        )
         figures += margin_figures(ex, result.graded)
     return figures
 
@@ -88,12 +106,26 @@ def margin_figures(ex, graded: list) -> list[Figure]:
     figures = []
     for q in graded:
         limit = ex.time_limit_of(ex.question(q.id))
-        figures.append(Figure(f"{ex.id} {q.id} on the solution, wall time", q.seconds, "s",
-                              f"<= {limit / LIMIT_MARGIN:.3g}", f"time limit {limit:g} s",
-                              q.seconds * LIMIT_MARGIN <= limit))
+        figures.append(
+            Figure(
+                f"{ex.id} {q.id} on the solution, wall time",
+                q.seconds,
+                "s",
+                f"<= {limit / LIMIT_MARGIN:.3g}",
+                f"time limit {limit:g} s",
+                q.seconds * LIMIT_MARGIN <= limit,
+            )
+        )
     longest = max((q.longest_call for q in graded), default=0.0)
     if ex.call_limit is not None:
-        figures.append(Figure(f"{ex.id} on the solution, longest call", longest, "s",
-                              f"<= {ex.call_limit / LIMIT_MARGIN:.3g}", f"call limit {ex.call_limit:g} s",
-                              longest * LIMIT_MARGIN <= ex.call_limit))
+        figures.append(
+            Figure(
+                f"{ex.id} on the solution, longest call",
+                longest,
+                "s",
+                f"<= {ex.call_limit / LIMIT_MARGIN:.3g}",
+                f"call limit {ex.call_limit:g} s",
+                longest * LIMIT_MARGIN <= ex.call_limit,
+            )
+        )
     return figures

@@ -1,5 +1,6 @@
 """How long each lecture notebook takes to execute top to bottom (goal: at most 60 s each on a quiet machine,
 so that a lecturer can rerun a lecture's figures in class)."""
+
 from __future__ import annotations
 
 import os
@@ -21,10 +22,19 @@ def run(quick: bool = False) -> list[Figure]:
     course = load_course()
     figures = []
     # quick: the lecture with the fewest code cells, as a smoke test of the benchmark itself
-    lectures = [min(course.lectures, key=lambda lec: _code_cells(course.root / lec.notebook))] if quick \
-        else course.lectures
+    lectures = (
+        [min(course.lectures, key=lambda lec: _code_cells(course.root / lec.notebook))] if quick else course.lectures
+    )
     for lecture in lectures:
         _, seconds = execute(course.root / lecture.notebook)
-        figures.append(Figure(f"executing lectures/{lecture.id} (load {os.getloadavg()[0]:.1f})", seconds, "s",
-                              f"<= {GOAL_SECONDS:g}", "issue 14 goal", seconds <= GOAL_SECONDS))
+        figures.append(
+            Figure(
+                f"executing lectures/{lecture.id} (load {os.getloadavg()[0]:.1f})",
+                seconds,
+                "s",
+                f"<= {GOAL_SECONDS:g}",
+                "issue 14 goal",
+                seconds <= GOAL_SECONDS,
+            )
+        )
     return figures

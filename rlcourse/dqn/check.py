@@ -14,6 +14,7 @@ that process is the checker's; :func:`student_pieces` turns the student's ``Repl
 
 So nothing the student's process computes decides the verdict except the raw outputs of their functions.
 """
+
 from __future__ import annotations
 
 import time
@@ -29,11 +30,31 @@ from rlcourse.dqn.train import DQNConfig, train_dqn
 from rlcourse.grading.checks import expect
 from rlcourse.grading.wire import is_number, student_ref
 
-LEARNING_CONFIG = DQNConfig(env_id='CartPole-v1', max_episode_steps=None, total_steps=50000, hidden=(128, 128),
-                            lr=0.0023, gamma=0.99, batch_size=64, buffer_capacity=10000, learning_starts=1000,
-                            train_every=256, gradient_steps=128, target_update_every=256, tau=1.0, eps_start=1.0,
-                            eps_end=0.04, eps_duration=8000, double=False, huber=False, max_grad_norm=10.0,
-                            use_target_network=True, truncation_bootstraps=True, n_fixed_states=500, log_every=1000)
+LEARNING_CONFIG = DQNConfig(
+    env_id="CartPole-v1",
+    max_episode_steps=None,
+    total_steps=50000,
+    hidden=(128, 128),
+    lr=0.0023,
+    gamma=0.99,
+    batch_size=64,
+    buffer_capacity=10000,
+    learning_starts=1000,
+    train_every=256,
+    gradient_steps=128,
+    target_update_every=256,
+    tau=1.0,
+    eps_start=1.0,
+    eps_end=0.04,
+    eps_duration=8000,
+    double=False,
+    huber=False,
+    max_grad_norm=10.0,
+    use_target_network=True,
+    truncation_bootstraps=True,
+    n_fixed_states=500,
+    log_every=1000,
+)
 """The shipped CartPole-v1 configuration, run up to 50 000 env steps per seed, every field written out: tuning a
 :class:`DQNConfig` default for the lecture does not move the check."""
 LEARNING_SEEDS = (8, 7, 3)
@@ -44,18 +65,27 @@ REFERENCE_SOLVED = "all of seeds 0-9, at 7 000-36 000 steps (median 17 000)"
 """The reference pieces with :func:`learning_check`, seeds 0-9 one by one: solved at steps 21 000, 18 000, 16 000,
 13 000, 19 000, 27 000, 15 000, 10 000, 7 000, 36 000 (15 Dec 2026; seeds 0 and 1 through :func:`student_pieces` and
 the jailed student process gave the same steps, and tests/test_dqn.py checks that the run is the same bit for bit)."""
-SOLVED_THRESHOLD = 475.0    # mean greedy return over EVAL_EPISODES (gymnasium's CartPole-v1 bar)
+SOLVED_THRESHOLD = 475.0  # mean greedy return over EVAL_EPISODES (gymnasium's CartPole-v1 bar)
 EVAL_EPISODES = 100
-EVAL_EVERY = 1_000          # env steps between greedy evaluations
-EPSILON_TOL = 1e-6          # |ε_student − ε_schedule| allowed at every step
+EVAL_EVERY = 1_000  # env steps between greedy evaluations
+EPSILON_TOL = 1e-6  # |ε_student − ε_schedule| allowed at every step
 BATCH_KEYS = ("obs", "action", "reward", "next_obs", "terminated")
 
 
-def learning_check(ReplayBuffer=None, dqn_targets=None, dqn_loss=None, linear_epsilon=None,
-                   seeds=LEARNING_SEEDS, *, config: DQNConfig = LEARNING_CONFIG,
-                   config_changes: dict | None = None, threshold: float = SOLVED_THRESHOLD,
-                   eval_episodes: int = EVAL_EPISODES, eval_every: int = EVAL_EVERY,
-                   progress: bool = False) -> dict:
+def learning_check(
+    ReplayBuffer=None,
+    dqn_targets=None,
+    dqn_loss=None,
+    linear_epsilon=None,
+    seeds=LEARNING_SEEDS,
+    *,
+    config: DQNConfig = LEARNING_CONFIG,
+    config_changes: dict | None = None,
+    threshold: float = SOLVED_THRESHOLD,
+    eval_episodes: int = EVAL_EPISODES,
+    eval_every: int = EVAL_EVERY,
+    progress: bool = False,
+) -> dict:
     """Train with the given pieces (``None``: the reference one) and count the solved seeds.
 
     A seed is solved when, at one of the evaluations every ``eval_every`` steps, the greedy
@@ -76,10 +106,18 @@ def learning_check(ReplayBuffer=None, dqn_targets=None, dqn_loss=None, linear_ep
     per_seed = []
     start = time.perf_counter()
     for seed in seeds:
-        result = train_dqn(cfg, seed, buffer_cls=ReplayBuffer or _RefBuffer, loss_fn=loss_fn,
-                           epsilon_fn=linear_epsilon or _ref_epsilon, eval_every=eval_every,
-                           eval_episodes=eval_episodes, solved_threshold=threshold,
-                           stop_when_solved=True, progress=progress)
+        result = train_dqn(
+            cfg,
+            seed,
+            buffer_cls=ReplayBuffer or _RefBuffer,
+            loss_fn=loss_fn,
+            epsilon_fn=linear_epsilon or _ref_epsilon,
+            eval_every=eval_every,
+            eval_episodes=eval_episodes,
+            solved_threshold=threshold,
+            stop_when_solved=True,
+            progress=progress,
+        )
         summary = result.summary()
         summary["eval_returns"] = [round(float(x), 1) for x in result.eval_returns]
         per_seed.append(summary)
@@ -97,6 +135,7 @@ def learning_check(ReplayBuffer=None, dqn_targets=None, dqn_loss=None, linear_ep
 
 
 # ---------------------------------------------------------------- the student's pieces, over the wire
+
 
 def applied_gradient(params: list[torch.Tensor], grads: list[np.ndarray], value: float) -> torch.Tensor:
     """A scalar equal to ``value`` whose gradient with respect to ``params`` is ``grads``:
@@ -123,14 +162,23 @@ def _real(x) -> float | None:
 
 def _checked_gradient(got, params: list[torch.Tensor], call: str) -> tuple[list[np.ndarray], float]:
     """The probe's answer as (gradients of the parameters' shapes, float32; the loss value)."""
-    expect(isinstance(got, dict) and _real(got.get("value")) is not None and isinstance(got.get("grads"), list)
-           and len(got["grads"]) == len(params), f"the loss probe returned {type(got).__name__}, not the loss "
-           f"value and one gradient per parameter of q_net", call=call, hint="return the loss as a torch scalar")
+    expect(
+        isinstance(got, dict)
+        and _real(got.get("value")) is not None
+        and isinstance(got.get("grads"), list)
+        and len(got["grads"]) == len(params),
+        f"the loss probe returned {type(got).__name__}, not the loss value and one gradient per parameter of q_net",
+        call=call,
+        hint="return the loss as a torch scalar",
+    )
     grads = []
     for p, g in zip(params, got["grads"]):
-        expect(isinstance(g, np.ndarray) and g.shape == tuple(p.shape) and g.dtype.kind in "fiu",
-               f"a gradient of shape {getattr(g, 'shape', None)} came back for a parameter of shape "
-               f"{tuple(p.shape)}", call=call, hint="return the loss as a torch scalar")
+        expect(
+            isinstance(g, np.ndarray) and g.shape == tuple(p.shape) and g.dtype.kind in "fiu",
+            f"a gradient of shape {getattr(g, 'shape', None)} came back for a parameter of shape {tuple(p.shape)}",
+            call=call,
+            hint="return the loss as a torch scalar",
+        )
         grads.append(g.astype(np.float32))
     return grads, _real(got["value"])
 
@@ -167,17 +215,27 @@ class WireBuffer:
 
     def _checked(self, got, batch_size: int) -> dict[str, np.ndarray]:
         call = f"buffer.sample({batch_size}) in the training loop"
-        expect(isinstance(got, dict) and all(k in got for k in BATCH_KEYS),
-               f"sample returned {type(got).__name__}"
-               + (f" with the keys {sorted(map(str, got))}" if isinstance(got, dict) else "")
-               + f", not a dict with the keys {list(BATCH_KEYS)}", call=call,
-               hint='return {"obs": ..., "action": ..., "reward": ..., "next_obs": ..., "terminated": ...}')
+        expect(
+            isinstance(got, dict) and all(k in got for k in BATCH_KEYS),
+            f"sample returned {type(got).__name__}"
+            + (f" with the keys {sorted(map(str, got))}" if isinstance(got, dict) else "")
+            + f", not a dict with the keys {list(BATCH_KEYS)}",
+            call=call,
+            hint='return {"obs": ..., "action": ..., "reward": ..., "next_obs": ..., "terminated": ...}',
+        )
         shapes = {k: (batch_size, self.obs_dim) if k.endswith("obs") else (batch_size,) for k in BATCH_KEYS}
-        bad = [f"{k} {getattr(got[k], 'shape', type(got[k]).__name__)}" for k in BATCH_KEYS
-               if not (isinstance(got[k], np.ndarray) and got[k].shape == shapes[k] and got[k].dtype.kind in "biuf")]
-        expect(not bad, f"sampled fields of the wrong shape or type: {', '.join(bad)}; expected numeric arrays "
-               f"obs, next_obs {shapes['obs']} and action, reward, terminated {shapes['action']}", call=call,
-               hint="stack the sampled transitions field by field: obs[idx], action[idx], ...")
+        bad = [
+            f"{k} {getattr(got[k], 'shape', type(got[k]).__name__)}"
+            for k in BATCH_KEYS
+            if not (isinstance(got[k], np.ndarray) and got[k].shape == shapes[k] and got[k].dtype.kind in "biuf")
+        ]
+        expect(
+            not bad,
+            f"sampled fields of the wrong shape or type: {', '.join(bad)}; expected numeric arrays "
+            f"obs, next_obs {shapes['obs']} and action, reward, terminated {shapes['action']}",
+            call=call,
+            hint="stack the sampled transitions field by field: obs[idx], action[idx], ...",
+        )
         return {k: got[k] for k in BATCH_KEYS}
 
 
@@ -188,10 +246,12 @@ def epsilon_schedule(student, n_steps: int, start: float, end: float, duration: 
     raw = student.run("rlcourse.grading.probes:call_each", student_ref("linear_epsilon"), calls)
     for t, value in enumerate(raw):
         got, want = _real(value), _ref_epsilon(t, start, end, duration)
-        expect(got is not None and abs(got - want) <= EPSILON_TOL,
-               f"the loop asked for epsilon at step {t} and got {value!r}; the schedule gives {want:.6g}",
-               call=f"linear_epsilon({t}, {start}, {end}, {duration}) in the training loop",
-               hint="epsilon = start + (end - start) * min(step / duration, 1): q6 learns with your schedule")
+        expect(
+            got is not None and abs(got - want) <= EPSILON_TOL,
+            f"the loop asked for epsilon at step {t} and got {value!r}; the schedule gives {want:.6g}",
+            call=f"linear_epsilon({t}, {start}, {end}, {duration}) in the training loop",
+            hint="epsilon = start + (end - start) * min(step / duration, 1): q6 learns with your schedule",
+        )
     return np.array([_real(v) for v in raw])
 
 
@@ -202,8 +262,14 @@ def student_pieces(student, config: DQNConfig = LEARNING_CONFIG) -> dict:
 
     def loss_fn(q_net, target_net, batch, gamma):
         call = "dqn_loss(q_net, target_net, batch, gamma) in the training loop"
-        got = student.run("rlcourse.grading.probes:dqn_loss_gradient", student_ref("dqn_loss"), _weights(q_net),
-                          _weights(target_net), {k: v.numpy() for k, v in batch.items()}, gamma)
+        got = student.run(
+            "rlcourse.grading.probes:dqn_loss_gradient",
+            student_ref("dqn_loss"),
+            _weights(q_net),
+            _weights(target_net),
+            {k: v.numpy() for k, v in batch.items()},
+            gamma,
+        )
         params = list(q_net.parameters())
         grads, value = _checked_gradient(got, params, call)
         return applied_gradient(params, grads, value)
@@ -213,5 +279,8 @@ def student_pieces(student, config: DQNConfig = LEARNING_CONFIG) -> dict:
             schedules[schedule] = epsilon_schedule(student, config.total_steps, *schedule)
         return float(schedules[schedule][step])
 
-    return {"ReplayBuffer": partial(WireBuffer, student, config.gradient_steps), "dqn_loss": loss_fn,
-            "linear_epsilon": epsilon_fn}
+    return {
+        "ReplayBuffer": partial(WireBuffer, student, config.gradient_steps),
+        "dqn_loss": loss_fn,
+        "linear_epsilon": epsilon_fn,
+    }

@@ -6,6 +6,7 @@ The semi-gradient on the error of Q-learning with a frozen target network θ_old
 
 averaged over a minibatch replayed from a buffer of stored transitions (s, a, r, s', terminated).
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -80,8 +81,7 @@ def _max_over_actions(q: ArrayLike) -> ArrayLike:
     return q.amax(dim=1) if isinstance(q, torch.Tensor) else np.max(q, axis=1)
 
 
-def dqn_targets(rewards: ArrayLike, next_q_target: ArrayLike, terminated: ArrayLike,
-                gamma: float) -> ArrayLike:
+def dqn_targets(rewards: ArrayLike, next_q_target: ArrayLike, terminated: ArrayLike, gamma: float) -> ArrayLike:
     """y = r + γ (1 − terminated) max_a' Q_target(s', a')   (numpy arrays or torch tensors).
 
     ``next_q_target`` has shape (B, n_actions); a terminal s' has value 0, so no bootstrap.
@@ -89,8 +89,9 @@ def dqn_targets(rewards: ArrayLike, next_q_target: ArrayLike, terminated: ArrayL
     return rewards + gamma * (1.0 - terminated) * _max_over_actions(next_q_target)
 
 
-def double_dqn_targets(rewards: ArrayLike, next_q_online: ArrayLike, next_q_target: ArrayLike,
-                       terminated: ArrayLike, gamma: float) -> ArrayLike:
+def double_dqn_targets(
+    rewards: ArrayLike, next_q_online: ArrayLike, next_q_target: ArrayLike, terminated: ArrayLike, gamma: float
+) -> ArrayLike:
     """Double DQN (van Hasselt et al. 2016): the online net picks a', the target net values it.
 
     y = r + γ (1 − terminated) Q_target(s', argmax_a' Q_online(s', a')).
@@ -107,8 +108,16 @@ def double_dqn_targets(rewards: ArrayLike, next_q_online: ArrayLike, next_q_targ
 # --------------------------------------------------------------------------------------------
 # Loss
 # --------------------------------------------------------------------------------------------
-def dqn_loss(q_net: nn.Module, target_net: nn.Module, batch: dict, gamma: float, *,
-             double: bool = False, huber: bool = False, targets_fn=None) -> torch.Tensor:
+def dqn_loss(
+    q_net: nn.Module,
+    target_net: nn.Module,
+    batch: dict,
+    gamma: float,
+    *,
+    double: bool = False,
+    huber: bool = False,
+    targets_fn=None,
+) -> torch.Tensor:
     """Semi-gradient loss  mean_j ℓ(Q(s_j, a_j | w) − y_j)  with ℓ(δ) = ½ δ² (default) or Huber.
 
     The targets y are computed under ``torch.no_grad()`` (the StopGradient of the lecture), so
@@ -130,8 +139,7 @@ def dqn_loss(q_net: nn.Module, target_net: nn.Module, batch: dict, gamma: float,
     return 0.5 * nn.functional.mse_loss(q_taken, y)
 
 
-def double_dqn_loss(q_net: nn.Module, target_net: nn.Module, batch: dict, gamma: float,
-                    **kwargs) -> torch.Tensor:
+def double_dqn_loss(q_net: nn.Module, target_net: nn.Module, batch: dict, gamma: float, **kwargs) -> torch.Tensor:
     """:func:`dqn_loss` with double-DQN targets."""
     return dqn_loss(q_net, target_net, batch, gamma, double=True, **kwargs)
 

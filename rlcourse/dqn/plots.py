@@ -1,4 +1,5 @@
 """Figures of lecture part 4 (DQN). Every function returns a matplotlib Figure."""
+
 from __future__ import annotations
 
 import warnings
@@ -15,7 +16,7 @@ def _band(ax, x: np.ndarray, runs: np.ndarray, label: str, color=None) -> None:
     with warnings.catch_warnings():  # all-NaN columns (every run stopped) are simply not drawn
         warnings.simplefilter("ignore", RuntimeWarning)
         mean, low, high = (f(runs, axis=0) for f in (np.nanmean, np.nanmin, np.nanmax))
-    line, = ax.plot(x, mean, label=f"{label} (n={len(runs)})", color=color)
+    (line,) = ax.plot(x, mean, label=f"{label} (n={len(runs)})", color=color)
     if len(runs) > 1:
         ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, linewidth=0)
 
@@ -30,8 +31,12 @@ def _on_grid(steps: np.ndarray, values: np.ndarray, grid: np.ndarray, hold: bool
     return out
 
 
-def plot_return_curves(groups: Mapping[str, Sequence[TrainResult]], which: str = "eval",
-                       threshold: float | None = 475.0, title: str | None = None) -> Figure:
+def plot_return_curves(
+    groups: Mapping[str, Sequence[TrainResult]],
+    which: str = "eval",
+    threshold: float | None = 475.0,
+    title: str | None = None,
+) -> Figure:
     """Return vs environment steps, mean and min–max band over seeds, one curve per group.
 
     ``which="eval"``: mean greedy return at the evaluation points (a run stopped when solved
@@ -46,8 +51,7 @@ def plot_return_curves(groups: Mapping[str, Sequence[TrainResult]], which: str =
         if which == "eval":
             runs = np.array([_on_grid(r.eval_steps, r.eval_returns, grid, hold=True) for r in results])
         else:
-            runs = np.array([_on_grid(r.episode_end_steps, r.episode_returns, grid, hold=False)
-                             for r in results])
+            runs = np.array([_on_grid(r.episode_end_steps, r.episode_returns, grid, hold=False) for r in results])
         _band(ax, grid, runs, label)
     if threshold is not None:
         ax.axhline(threshold, color="k", linestyle=":", linewidth=1, label=f"solved ({threshold:g})")
@@ -59,9 +63,12 @@ def plot_return_curves(groups: Mapping[str, Sequence[TrainResult]], which: str =
     return fig
 
 
-def plot_q_estimates(groups: Mapping[str, Sequence[TrainResult]],
-                     reference: float | None = None, title: str | None = None,
-                     symlog: bool = False) -> Figure:
+def plot_q_estimates(
+    groups: Mapping[str, Sequence[TrainResult]],
+    reference: float | None = None,
+    title: str | None = None,
+    symlog: bool = False,
+) -> Figure:
     """Average max_a Q(s, a) over the fixed states vs steps (e.g. DQN vs double DQN).
 
     ``reference`` draws a dashed line, e.g. 1/(1 − γ): the value of never falling when the
@@ -75,17 +82,18 @@ def plot_q_estimates(groups: Mapping[str, Sequence[TrainResult]],
         runs = np.array([_on_grid(r.q_steps, r.mean_max_q, grid, hold=False) for r in results])
         _band(ax, grid, runs, label)
     if reference is not None:
-        ax.axhline(reference, color="k", linestyle="--", linewidth=1,
-                   label=f"reference {reference:g}")
+        ax.axhline(reference, color="k", linestyle="--", linewidth=1, label=f"reference {reference:g}")
     ax.set_xlabel("environment steps")
     if symlog:
         linthresh = reference or 100.0
-        top = max(linthresh, max(float(np.nanmax(r.mean_max_q)) for rs in groups.values()
-                                 for r in rs if len(r.mean_max_q)))
+        top = max(
+            linthresh, max(float(np.nanmax(r.mean_max_q)) for rs in groups.values() for r in rs if len(r.mean_max_q))
+        )
         ax.set_yscale("symlog", linthresh=linthresh)
-        decades = [10.0 ** k for k in range(int(np.log10(linthresh)) + 1, int(np.log10(top)) + 2)]
-        ax.set_yticks([0.0, linthresh / 2, linthresh, *decades],
-                      [f"{v:g}" for v in (0.0, linthresh / 2, linthresh, *decades)])
+        decades = [10.0**k for k in range(int(np.log10(linthresh)) + 1, int(np.log10(top)) + 2)]
+        ax.set_yticks(
+            [0.0, linthresh / 2, linthresh, *decades], [f"{v:g}" for v in (0.0, linthresh / 2, linthresh, *decades)]
+        )
         ax.set_ylim(bottom=0.0)
     ax.set_ylabel("average max$_a$ Q(s, a) on fixed states")
     ax.set_title(title or "Q estimates")

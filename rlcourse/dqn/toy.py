@@ -5,6 +5,7 @@ Y_a ~ U(−ε, ε), then E[max_a Y_a] = ε (m − 1)/(m + 1), so the Q-learning 
 r + γ max_a' Q(s', a') is too large by γ ε (m − 1)/(m + 1) on average. Selecting a' with one
 estimate and evaluating it with an independent second one (double Q-learning) has bias 0.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -18,8 +19,13 @@ def expected_overestimation(n_actions: int | np.ndarray, epsilon: float, gamma: 
     return gamma * epsilon * (m - 1.0) / (m + 1.0)
 
 
-def overestimation_toy(n_actions: Sequence[int] = (2, 4, 8, 16, 32, 64), epsilon: float = 1.0,
-                       gamma: float = 0.99, n_samples: int = 20_000, seed: int = 0) -> dict:
+def overestimation_toy(
+    n_actions: Sequence[int] = (2, 4, 8, 16, 32, 64),
+    epsilon: float = 1.0,
+    gamma: float = 0.99,
+    n_samples: int = 20_000,
+    seed: int = 0,
+) -> dict:
     """Monte Carlo of the target bias for the single (max) and the double estimator.
 
     Returns arrays over ``n_actions``: ``single`` = mean of γ max_a Y_a, ``double`` = mean of
@@ -35,6 +41,13 @@ def overestimation_toy(n_actions: Sequence[int] = (2, 4, 8, 16, 32, 64), epsilon
         chosen = gamma * np.take_along_axis(noise_b, noise_a.argmax(axis=1)[:, None], axis=1)[:, 0]
         single[i], se_single[i] = best.mean(), best.std(ddof=1) / np.sqrt(n_samples)
         double[i], se_double[i] = chosen.mean(), chosen.std(ddof=1) / np.sqrt(n_samples)
-    return {"n_actions": ms, "single": single, "double": double, "se_single": se_single,
-            "se_double": se_double, "analytic": expected_overestimation(ms, epsilon, gamma),
-            "epsilon": epsilon, "gamma": gamma}
+    return {
+        "n_actions": ms,
+        "single": single,
+        "double": double,
+        "se_single": se_single,
+        "se_double": se_double,
+        "analytic": expected_overestimation(ms, epsilon, gamma),
+        "epsilon": epsilon,
+        "gamma": gamma,
+    }

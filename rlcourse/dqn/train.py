@@ -1,4 +1,5 @@
 """A seeded DQN training loop with pluggable pieces, greedy evaluation and the max-Q metric."""
+
 from __future__ import annotations
 
 import time
@@ -32,6 +33,7 @@ class DQNConfig:
     (gradient norm clipped at 10 as in the zoo). Steps to solve vary a lot from seed to seed
     (6 000 to 40 000 for equivalent settings), so compare configurations over many seeds.
     """
+
     env_id: str = "CartPole-v1"
     max_episode_steps: int | None = None  # None: the registered time limit (500 for CartPole-v1)
     total_steps: int = 50_000
@@ -41,19 +43,19 @@ class DQNConfig:
     batch_size: int = 64
     buffer_capacity: int = 10_000  # smaller than the run: a full buffer must overwrite
     learning_starts: int = 1_000
-    train_every: int = 256         # env steps between training phases
-    gradient_steps: int = 128      # minibatch updates per training phase
+    train_every: int = 256  # env steps between training phases
+    gradient_steps: int = 128  # minibatch updates per training phase
     target_update_every: int = 256  # env steps between hard updates θ_old ← w (when tau == 1)
-    tau: float = 1.0               # < 1: Polyak update after every gradient step instead
+    tau: float = 1.0  # < 1: Polyak update after every gradient step instead
     eps_start: float = 1.0
     eps_end: float = 0.04
     eps_duration: int = 8_000
     double: bool = False
-    huber: bool = False            # ½ squared TD error, the lecture's E; measured faster than Huber
+    huber: bool = False  # ½ squared TD error, the lecture's E; measured faster than Huber
     max_grad_norm: float | None = 10.0
     use_target_network: bool = True  # False: targets from the online network itself
     truncation_bootstraps: bool = True  # False: the classic bug, time limit stored as terminal
-    n_fixed_states: int = 500      # states for the average max-Q metric (report §4.2)
+    n_fixed_states: int = 500  # states for the average max-Q metric (report §4.2)
     log_every: int = 1_000
 
     def with_(self, **changes) -> DQNConfig:
@@ -64,31 +66,36 @@ class DQNConfig:
 class TrainResult:
     config: DQNConfig
     seed: int
-    episode_returns: np.ndarray    # return of each finished training episode
+    episode_returns: np.ndarray  # return of each finished training episode
     episode_end_steps: np.ndarray  # env step at which it finished
-    loss_steps: np.ndarray         # env step of each logged (window-averaged) loss
+    loss_steps: np.ndarray  # env step of each logged (window-averaged) loss
     losses: np.ndarray
-    q_steps: np.ndarray            # env step of each average-max-Q measurement
-    mean_max_q: np.ndarray         # (1/n) Σ_s max_a Q(s, a) over the fixed states
-    eval_steps: np.ndarray         # env step of each greedy evaluation
-    eval_returns: np.ndarray       # mean greedy return over the evaluation episodes
-    solved_step: int | None        # first evaluation step with mean greedy return ≥ threshold
-    train_seconds: float           # wall time of the loop without the evaluations
+    q_steps: np.ndarray  # env step of each average-max-Q measurement
+    mean_max_q: np.ndarray  # (1/n) Σ_s max_a Q(s, a) over the fixed states
+    eval_steps: np.ndarray  # env step of each greedy evaluation
+    eval_returns: np.ndarray  # mean greedy return over the evaluation episodes
+    solved_step: int | None  # first evaluation step with mean greedy return ≥ threshold
+    train_seconds: float  # wall time of the loop without the evaluations
     eval_seconds: float
     q_net: QNetwork | None = field(default=None, repr=False)
 
     def summary(self) -> dict:
-        return {"seed": self.seed, "solved_step": self.solved_step,
-                "final_eval": float(self.eval_returns[-1]) if len(self.eval_returns) else None,
-                "best_eval": float(self.eval_returns.max()) if len(self.eval_returns) else None,
-                "train_seconds": self.train_seconds, "eval_seconds": self.eval_seconds}
+        return {
+            "seed": self.seed,
+            "solved_step": self.solved_step,
+            "final_eval": float(self.eval_returns[-1]) if len(self.eval_returns) else None,
+            "best_eval": float(self.eval_returns.max()) if len(self.eval_returns) else None,
+            "train_seconds": self.train_seconds,
+            "eval_seconds": self.eval_seconds,
+        }
 
 
 # --------------------------------------------------------------------------------------------
 # Evaluation
 # --------------------------------------------------------------------------------------------
-def evaluate_greedy(q_values: Callable[[np.ndarray], np.ndarray], env_id: str = "CartPole-v1",
-                    n_episodes: int = 100, seed: int = 0) -> np.ndarray:
+def evaluate_greedy(
+    q_values: Callable[[np.ndarray], np.ndarray], env_id: str = "CartPole-v1", n_episodes: int = 100, seed: int = 0
+) -> np.ndarray:
     """Returns of ``n_episodes`` greedy episodes a = argmax_a Q(s, a), run side by side.
 
     ``q_values`` maps a (n, obs_dim) float32 array to (n, n_actions). Environments with a numpy
@@ -111,9 +118,11 @@ def evaluate_greedy(q_values: Callable[[np.ndarray], np.ndarray], env_id: str = 
 
 def torch_q_values(q_net: torch.nn.Module) -> Callable[[np.ndarray], np.ndarray]:
     """Wrap any torch Q-network as a numpy function (n, obs_dim) → (n, n_actions)."""
+
     def q_values(obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             return q_net(torch.as_tensor(obs)).numpy()
+
     return q_values
 
 
@@ -146,11 +155,20 @@ def make_networks(obs_dim: int, n_actions: int, config: DQNConfig, seed: int):
     return q_net, target_net
 
 
-def train_dqn(config: DQNConfig = DQNConfig(), seed: int = 0, *,
-              buffer_cls=ReplayBuffer, loss_fn=None, epsilon_fn=linear_epsilon,
-              eval_every: int = 2_500, eval_episodes: int = 100, solved_threshold: float = 475.0,
-              stop_when_solved: bool = False, time_limit: float | None = None,
-              progress: bool = True) -> TrainResult:
+def train_dqn(
+    config: DQNConfig = DQNConfig(),
+    seed: int = 0,
+    *,
+    buffer_cls=ReplayBuffer,
+    loss_fn=None,
+    epsilon_fn=linear_epsilon,
+    eval_every: int = 2_500,
+    eval_episodes: int = 100,
+    solved_threshold: float = 475.0,
+    stop_when_solved: bool = False,
+    time_limit: float | None = None,
+    progress: bool = True,
+) -> TrainResult:
     """Deep Q-learning with replay and a target network; every piece can be swapped.
 
     Per env step: a ~ ε-greedy(Q(s, ·|w)), store (s, a, r, s', terminated) — a time-limit
@@ -164,8 +182,10 @@ def train_dqn(config: DQNConfig = DQNConfig(), seed: int = 0, *,
     """
     cfg = config
     if loss_fn is None:
+
         def loss_fn(q, t, b, g):
             return dqn_loss(q, t, b, g, double=cfg.double, huber=cfg.huber)
+
     seeds = np.random.SeedSequence(seed).generate_state(4)
     env = gym.make(cfg.env_id, max_episode_steps=cfg.max_episode_steps)
     obs_dim, n_actions = env.observation_space.shape[0], int(env.action_space.n)
@@ -229,8 +249,9 @@ def train_dqn(config: DQNConfig = DQNConfig(), seed: int = 0, *,
             bar.update(cfg.log_every)
         if step % eval_every == 0 or step == cfg.total_steps:
             t0 = time.perf_counter()
-            mean_return = float(evaluate_greedy(torch_q_values(q_net), cfg.env_id, eval_episodes,
-                                                seed=10_000 + step).mean())
+            mean_return = float(
+                evaluate_greedy(torch_q_values(q_net), cfg.env_id, eval_episodes, seed=10_000 + step).mean()
+            )
             eval_seconds += time.perf_counter() - t0
             log["ev"].append(mean_return)
             log["ev_step"].append(step)
@@ -245,9 +266,22 @@ def train_dqn(config: DQNConfig = DQNConfig(), seed: int = 0, *,
     env.close()
     train_seconds = time.perf_counter() - start - eval_seconds
     arr = {k: np.asarray(v) for k, v in log.items()}
-    return TrainResult(cfg, seed, arr["ret"], arr["ret_step"], arr["loss_step"], arr["loss"],
-                       arr["q_step"], arr["q"], arr["ev_step"], arr["ev"], solved_step,
-                       train_seconds, eval_seconds, q_net)
+    return TrainResult(
+        cfg,
+        seed,
+        arr["ret"],
+        arr["ret_step"],
+        arr["loss_step"],
+        arr["loss"],
+        arr["q_step"],
+        arr["q"],
+        arr["ev_step"],
+        arr["ev"],
+        solved_step,
+        train_seconds,
+        eval_seconds,
+        q_net,
+    )
 
 
 def run_seeds(config: DQNConfig, seeds, **kwargs) -> list[TrainResult]:

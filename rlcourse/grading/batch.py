@@ -17,6 +17,7 @@ A second run grades only new or changed submissions (or all of them after the ch
 grader), so a result nobody but the grader wrote is never kept; ``--force`` regrades everything.
 One submission that cannot be graded costs that submission only; the summary says which need a look.
 """
+
 from __future__ import annotations
 
 import csv
@@ -49,19 +50,23 @@ LOOK_VERDICTS = ("error", "timeout", "memory")
 KEY_FILE = ".grader-key"
 KEY_BYTES = 32
 STUDENT_NAME = re.compile(r"\w[\w.@+-]{0,99}")  # a safe file name: no separator, no leading dot or sign
-TEXT_CAP = 400       # characters of a message quoted in feedback
-LISTED = 8           # names listed when a folder does not hold the notebook
+TEXT_CAP = 400  # characters of a message quoted in feedback
+LISTED = 8  # names listed when a folder does not hold the notebook
 _DIR_FLAGS = os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | os.O_CLOEXEC
 _ABSOLUTE_PATH = re.compile(r"(?<![\w.~/:])(?:/[^\s/'\"`:]+)+/([^\s/'\"`:]+)")
-GRADER_FAULT = ("the grader could not grade this notebook (a fault on the course's side, not in your work); "
-                "your instructor has been told and will grade it again")
+GRADER_FAULT = (
+    "the grader could not grade this notebook (a fault on the course's side, not in your work); "
+    "your instructor has been told and will grade it again"
+)
 
 
 # ---------------------------------------------------------------- reading the class
 
+
 @dataclass(frozen=True)
 class Submission:
     """One student's notebook as read: a private copy of its bytes, or why it cannot be graded."""
+
     student: str
     copy: Path | None
     sha256: str
@@ -70,8 +75,10 @@ class Submission:
 
 def layout_problem(submissions: Path, ex: Exercise) -> str:
     """Why ``submissions`` is not a folder of student folders (empty when it is one)."""
-    expected = (f"rlcourse grade expects one folder per student: {submissions}/<student>/{ex.notebook} "
-                f"(or {submissions}/<student>/{ex.id}/{ex.notebook})")
+    expected = (
+        f"rlcourse grade expects one folder per student: {submissions}/<student>/{ex.notebook} "
+        f"(or {submissions}/<student>/{ex.id}/{ex.notebook})"
+    )
     with os.scandir(submissions) as entries:
         names = sorted(e.name for e in entries if not e.name.startswith("."))
     if any((submissions / n).is_dir() for n in names):
@@ -79,8 +86,10 @@ def layout_problem(submissions: Path, ex: Exercise) -> str:
     notebooks = [n for n in names if n.endswith(".ipynb")]
     if notebooks:
         shown = ", ".join(repr(n) for n in notebooks[:LISTED]) + (", …" if len(notebooks) > LISTED else "")
-        return (f"{submissions} holds notebooks at its top level ({shown}) and no student folder; {expected}: "
-                f"move each notebook into a folder named after its student")
+        return (
+            f"{submissions} holds notebooks at its top level ({shown}) and no student folder; {expected}: "
+            f"move each notebook into a folder named after its student"
+        )
     return f"{submissions} holds no student folder; {expected}"
 
 
@@ -94,9 +103,11 @@ def student_folders(submissions: Path) -> tuple[list[str], list[str]]:
             if STUDENT_NAME.fullmatch(entry.name):
                 students.append(entry.name)
             else:
-                refused.append(f"folder {entry.name!r}: a student's folder name is the student's id and must be a "
-                               "safe file name (letters, digits, '_', '.', '-', '@', '+'; no "
-                               "leading '.', '-' or '+'); rename it and run again")
+                refused.append(
+                    f"folder {entry.name!r}: a student's folder name is the student's id and must be a "
+                    "safe file name (letters, digits, '_', '.', '-', '@', '+'; no "
+                    "leading '.', '-' or '+'); rename it and run again"
+                )
     return students, refused
 
 
@@ -119,16 +130,19 @@ def _not_found(folder: str, ex: Exercise, names: list[str]) -> NotebookError:
     if not names:
         return NotebookError(f"your submission folder {folder}/ is empty: no {ex.notebook} was submitted")
     shown = ", ".join(repr(n) for n in sorted(names)[:LISTED]) + (", …" if len(names) > LISTED else "")
-    return NotebookError(f"there is no {ex.notebook} in your submission folder {folder}/; it holds {shown}. "
-                         f"Submit the notebook under the name {ex.notebook}")
+    return NotebookError(
+        f"there is no {ex.notebook} in your submission folder {folder}/; it holds {shown}. "
+        f"Submit the notebook under the name {ex.notebook}"
+    )
 
 
 def _read_in(folder: int, shown: str, ex: Exercise) -> tuple[bytes, str]:
     """The notebook in the open ``folder`` (or in its ``exN/`` sub-folder) and its name in the class folder."""
     names = os.listdir(folder)
     if ex.notebook in names:
-        return read_regular(ex.notebook, f"{shown}/{ex.notebook}", dir_fd=folder, single_name=True), \
-            f"{shown}/{ex.notebook}"
+        return read_regular(
+            ex.notebook, f"{shown}/{ex.notebook}", dir_fd=folder, single_name=True
+        ), f"{shown}/{ex.notebook}"
     if ex.id not in names or "/" in shown:
         raise _not_found(shown, ex, names)
     inner = _open_folder(ex.id, folder, f"{shown}/{ex.id}/")
@@ -167,13 +181,13 @@ def take_submission(submissions: Path, student: str, ex: Exercise, private: Path
 
 # ---------------------------------------------------------------- the grader's own files
 
+
 def write_atomic(path: Path, text: str | bytes) -> None:
     """Write ``text`` (or bytes) to ``path`` through a temporary file in the same folder and a rename: a reader
     sees the old file or the new one, never a part; a link planted at ``path`` is replaced, not followed."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with (os.fdopen(fd, "wb") if isinstance(text, bytes) else
-              os.fdopen(fd, "w", encoding="utf-8", newline="")) as fh:
+        with os.fdopen(fd, "wb") if isinstance(text, bytes) else os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
@@ -205,9 +219,14 @@ def grader_secret(out: Path) -> tuple[bytes, str]:
     key = _own_key(path)
     if key is not None:
         return key, ""
-    note = "" if not os.path.lexists(path) else (
-        f"{path.name} in the results folder was not the grader's own (a link, another owner, readable by others "
-        "or the wrong size): a new key replaces it, so every cached result is regraded")
+    note = (
+        ""
+        if not os.path.lexists(path)
+        else (
+            f"{path.name} in the results folder was not the grader's own (a link, another owner, readable by others "
+            "or the wrong size): a new key replaces it, so every cached result is regraded"
+        )
+    )
     key = secrets.token_bytes(KEY_BYTES)
     fd, tmp = tempfile.mkstemp(dir=out, prefix=f"{KEY_FILE}.", suffix=".tmp")  # mkstemp makes it 0600
     with os.fdopen(fd, "wb") as fh:
@@ -231,11 +250,15 @@ def cached_record(out: Path, student: str, key: bytes, submission_sha: str, grad
         record = json.loads(read_regular(path, path.name))
     except (NotebookError, ValueError, RecursionError):
         record = None
-    if not isinstance(record, dict) or not hmac.compare_digest(str(record.get("signature", "")),
-                                                               signature(record, key)):
+    if not isinstance(record, dict) or not hmac.compare_digest(
+        str(record.get("signature", "")), signature(record, key)
+    ):
         return None, f"{path.name} was not signed by this grader (edited, or written by something else): regraded"
-    current = record.get("student") == student and record.get("submission_sha256") == submission_sha != \
-        "unreadable" and record.get("grader_sha256") == grader_sha  # a classmate's record, copied, is not
+    current = (
+        record.get("student") == student
+        and record.get("submission_sha256") == submission_sha != "unreadable"
+        and record.get("grader_sha256") == grader_sha
+    )  # a classmate's record, copied, is not
     return (record, "") if current else (None, "")
 
 
@@ -248,17 +271,20 @@ def grader_key(course: Course, ex: Exercise, package: Path = PACKAGE) -> str:
     library = sorted(p for p in package.rglob("*.py") if "__pycache__" not in p.parts)
     h = hashlib.sha256()
     for path in sorted(ex.checks_dir.glob("*.py")) + [course.root / "course.toml", ex.release] + library:
-        h.update(str(path.relative_to(package.parent) if path.is_relative_to(package) else path.name).encode()
-                 + b"\0" + (path.read_bytes() if path.is_file() else b""))
+        h.update(
+            str(path.relative_to(package.parent) if path.is_relative_to(package) else path.name).encode()
+            + b"\0"
+            + (path.read_bytes() if path.is_file() else b"")
+        )
     return h.hexdigest()
 
 
 # ---------------------------------------------------------------- grading and feedback
 
+
 def grade_one(course: Course, ex: Exercise, sub: Submission, grader_sha: str, isolation: str = "required") -> dict:
     """The result record of one submission; a problem with it (or a fault of the grader) costs it alone."""
-    record = {"student": sub.student, "exercise": ex.id, "submission_sha256": sub.sha256,
-              "grader_sha256": grader_sha}
+    record = {"student": sub.student, "exercise": ex.id, "submission_sha256": sub.sha256, "grader_sha256": grader_sha}
     failed = {"score": 0.0, "max_score": ex.max_score, "questions": []}
     if sub.problem:
         return {**record, **failed, "error": sub.problem}
@@ -274,8 +300,11 @@ def grade_one(course: Course, ex: Exercise, sub: Submission, grader_sha: str, is
 def needs_a_look(record: dict) -> str:
     if "error" in record:
         return record.get("grader_error", record["error"])
-    odd = [f"{q['id']} {q['verdict']}" for q in record["questions"] if q["verdict"] in LOOK_VERDICTS
-           and "not implemented yet" not in q["message"]]
+    odd = [
+        f"{q['id']} {q['verdict']}"
+        for q in record["questions"]
+        if q["verdict"] in LOOK_VERDICTS and "not implemented yet" not in q["message"]
+    ]
     return ", ".join(odd)
 
 
@@ -299,8 +328,12 @@ def quoted(text: str, cap: int = TEXT_CAP) -> str:
 
 
 def feedback_markdown(record: dict) -> str:
-    lines = [f"# {record['exercise']} — feedback for {quoted(record['student'])}", "",
-             f"**Score: {record['score']:g} / {record['max_score']:g}** (autograded)", ""]
+    lines = [
+        f"# {record['exercise']} — feedback for {quoted(record['student'])}",
+        "",
+        f"**Score: {record['score']:g} / {record['max_score']:g}** (autograded)",
+        "",
+    ]
     if "error" in record:
         lines += [f"Your notebook could not be graded: {quoted(record['error'])}", ""]
     for q in record["questions"]:
@@ -348,10 +381,12 @@ def read_roster(path: Path) -> dict[str, dict[str, str | None]]:
     unknown = [name for name in header if name not in allowed]
     missing = [name for name in ROSTER_COLUMNS if name not in header]
     if unknown or missing or len(set(header)) < len(header):
-        raise RosterError(f"--roster {path}: its first line must name the columns {','.join(ROSTER_COLUMNS)}"
-                          f"[,email]; it reads {','.join(header) or '(nothing)'}"
-                          + (f" (unknown: {', '.join(unknown)})" if unknown else "")
-                          + (f" (missing: {', '.join(missing)})" if missing else ""))
+        raise RosterError(
+            f"--roster {path}: its first line must name the columns {','.join(ROSTER_COLUMNS)}"
+            f"[,email]; it reads {','.join(header) or '(nothing)'}"
+            + (f" (unknown: {', '.join(unknown)})" if unknown else "")
+            + (f" (missing: {', '.join(missing)})" if missing else "")
+        )
     students: dict[str, dict[str, str | None]] = {}
     first_line: dict[str, int] = {}
     for row in rows:
@@ -359,15 +394,19 @@ def read_roster(path: Path) -> dict[str, dict[str, str | None]]:
         if not any(field.strip() for field in row):
             continue
         if len(row) != len(header):
-            raise RosterError(f"--roster {path} line {line}: {len(row)} fields where the header names "
-                              f"{len(header)} ({','.join(header)})")
+            raise RosterError(
+                f"--roster {path} line {line}: {len(row)} fields where the header names "
+                f"{len(header)} ({','.join(header)})"
+            )
         entry = {name: field.strip() or None for name, field in zip(header, row)}
         sid = entry.pop("id")
         if sid is None:
             raise RosterError(f"--roster {path} line {line}: no id (the id is the name of the student's folder)")
         if sid in students:
-            raise RosterError(f"--roster {path} line {line}: id {sid!r} again (first on line {first_line[sid]}); "
-                              "give each student one line")
+            raise RosterError(
+                f"--roster {path} line {line}: id {sid!r} again (first on line {first_line[sid]}); "
+                "give each student one line"
+            )
         students[sid], first_line[sid] = entry, line
     return students
 
@@ -385,9 +424,19 @@ def _manual_answers(nb: dict, ex: Exercise) -> dict[str, str]:
 
 def _question_results(ex: Exercise, record: dict) -> list[QuestionResult]:
     """The engine's results of the autograded questions, back from a result record."""
-    return [QuestionResult(q["id"], ex.question(q["id"]).label, q["points"], q["max_points"], q["verdict"],
-                           q["message"], checks=[CheckResult(**c) for c in q.get("checks", [])])
-            for q in record["questions"] if q["verdict"] != "manual"]
+    return [
+        QuestionResult(
+            q["id"],
+            ex.question(q["id"]).label,
+            q["points"],
+            q["max_points"],
+            q["verdict"],
+            q["message"],
+            checks=[CheckResult(**c) for c in q.get("checks", [])],
+        )
+        for q in record["questions"]
+        if q["verdict"] != "manual"
+    ]
 
 
 def autograded_notebook(db_url: str, ex: Exercise, record: dict, submitted: Path) -> NotebookNode:
@@ -407,18 +456,30 @@ def autograded_notebook(db_url: str, ex: Exercise, record: dict, submitted: Path
     from rlcourse.grading.nbgrader_autograde import check_outputs, fill_test_cells
 
     nb = nbformat.reads(submitted.read_text(encoding="utf-8"), as_version=nbformat.NO_CONVERT)
-    resources = {"nbgrader": {"db_url": db_url, "assignment": ex.id, "notebook": Path(ex.notebook).stem,
-                              "student": record["student"]}}
-    for step in (ClearOutput(), DeduplicateIds(), OverwriteKernelspec(), OverwriteCells(add_missing_cells=True),
-                 CheckCellMetadata()):
+    resources = {
+        "nbgrader": {
+            "db_url": db_url,
+            "assignment": ex.id,
+            "notebook": Path(ex.notebook).stem,
+            "student": record["student"],
+        }
+    }
+    for step in (
+        ClearOutput(),
+        DeduplicateIds(),
+        OverwriteKernelspec(),
+        OverwriteCells(add_missing_cells=True),
+        CheckCellMetadata(),
+    ):
         nb, resources = step.preprocess(nb, resources)
     graded = without_paths(record["error"]) if "error" in record else _question_results(ex, record)
     fill_test_cells(nb, check_outputs(ex, graded))
     return nb
 
 
-def _place_notebooks(work: Path, ex: Exercise, record: dict, copy: Path | None, db_url: str,
-                     notes: list[str]) -> tuple[dict[str, str] | None, dict[str, str] | None]:
+def _place_notebooks(
+    work: Path, ex: Exercise, record: dict, copy: Path | None, db_url: str, notes: list[str]
+) -> tuple[dict[str, str] | None, dict[str, str] | None]:
     """The bytes graded (``copy``) into nbgrader's ``work/submitted/<student>/<exercise>/`` (formgrader counts
     these), what formgrader shows into ``work/autograded/…``; the manual answers shown before and now (None:
     no notebook shown), a note in ``notes`` when formgrader cannot show this one."""
@@ -433,8 +494,10 @@ def _place_notebooks(work: Path, ex: Exercise, record: dict, copy: Path | None, 
         try:
             nb = autograded_notebook(db_url, ex, record, copy)
         except Exception as exc:  # one odd notebook must not cost the class its gradebook
-            notes.append(f"{record['student']}: formgrader cannot show this notebook ({one_line(repr(exc))}); "
-                         "its points are in the gradebook")
+            notes.append(
+                f"{record['student']}: formgrader cannot show this notebook ({one_line(repr(exc))}); "
+                "its points are in the gradebook"
+            )
         else:
             shown.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(shown, nbformat.writes(nb))
@@ -447,8 +510,14 @@ def _place_notebooks(work: Path, ex: Exercise, record: dict, copy: Path | None, 
     return before, now
 
 
-def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Path, submitted: dict[str, Path],
-                    roster: dict[str, dict[str, str | None]] | None = None) -> tuple[Path, list[str]]:
+def write_gradebook(
+    course: Course,
+    ex: Exercise,
+    records: list[dict],
+    work: Path,
+    submitted: dict[str, Path],
+    roster: dict[str, dict[str, str | None]] | None = None,
+) -> tuple[Path, list[str]]:
     """The results into nbgrader's gradebook (``work/gradebook.db``, the assignment created by nbgrader), ready
     for formgrader: each submission with the engine's points on its test cells, its manual questions to grade
     by hand, the bytes graded (``submitted``: student -> a private copy) in nbgrader's
@@ -490,6 +559,7 @@ def write_gradebook(course: Course, ex: Exercise, records: list[dict], work: Pat
 
 # ---------------------------------------------------------------- the command
 
+
 def _results_folder(out: Path) -> str:
     """Make ``out`` and ``out/feedback``; why they cannot be the grader's results folder (empty when they can)."""
     for folder in (out, out / "feedback"):
@@ -504,13 +574,20 @@ def _isolation_refusal(course: Course, isolation: str) -> str:
     if isolation != "required":
         return ""
     missing = isolation_problem(course)
-    return (f"student code cannot be jailed on this machine ({missing}); grade on a Linux machine with "
+    return (
+        (
+            f"student code cannot be jailed on this machine ({missing}); grade on a Linux machine with "
             "namespaces (root, or user namespaces enabled), or pass --no-isolation to grade without the jail "
-            "(every result then records \"isolated\": false)") if missing else ""
+            '(every result then records "isolated": false)'
+        )
+        if missing
+        else ""
+    )
 
 
-def _roster_problem(roster: Path | None, gradebook: Path | None, students: list[str]
-                    ) -> tuple[dict[str, dict[str, str | None]] | None, str]:
+def _roster_problem(
+    roster: Path | None, gradebook: Path | None, students: list[str]
+) -> tuple[dict[str, dict[str, str | None]] | None, str]:
     """The roster's students, or why it cannot be used (empty when it can): every submitter must be in it."""
     if roster is None:
         return None, ""
@@ -522,15 +599,25 @@ def _roster_problem(roster: Path | None, gradebook: Path | None, students: list[
         return None, str(exc)
     strangers = [s for s in students if s not in known]
     if strangers:
-        return None, (f"--roster {roster} has no line for {len(strangers)} student(s) with a submission: "
-                      f"{', '.join(strangers)}; "
-                      "add them (id = the name of the student's folder), or correct the folder names")
+        return None, (
+            f"--roster {roster} has no line for {len(strangers)} student(s) with a submission: "
+            f"{', '.join(strangers)}; "
+            "add them (id = the name of the student's folder), or correct the folder names"
+        )
     return known, ""
 
 
-def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, jobs: int = 1,
-                 force: bool = False, gradebook: Path | None = None, progress: bool = True,
-                 isolation: str = "required", roster: Path | None = None) -> int:
+def grade_folder(
+    exercise_id: str,
+    submissions: Path,
+    out: Path | None = None,
+    jobs: int = 1,
+    force: bool = False,
+    gradebook: Path | None = None,
+    progress: bool = True,
+    isolation: str = "required",
+    roster: Path | None = None,
+) -> int:
     """Grade every student folder of ``submissions``. 0: all graded; 1: some folders could not be taken (their
     names); 2: ``submissions`` is not laid out as a class, or ``roster`` cannot be used (nothing graded)."""
     from tqdm.auto import tqdm
@@ -538,8 +625,10 @@ def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, j
     course = load_course(check_notebooks=False)
     ex = course.exercise(exercise_id)
     if not submissions.is_dir():
-        print(f"error: {submissions} is not a folder of submissions (expected SUBMISSIONS/<student>/"
-              f"{ex.notebook})", file=sys.stderr)
+        print(
+            f"error: {submissions} is not a folder of submissions (expected SUBMISSIONS/<student>/{ex.notebook})",
+            file=sys.stderr,
+        )
         return 2
     problem = layout_problem(submissions, ex)
     students, refused = student_folders(submissions)
@@ -569,8 +658,9 @@ def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, j
                 todo.append(sub)
         with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
             futures = [pool.submit(grade_one, course, ex, sub, grader_sha, isolation) for sub in todo]
-            for future in tqdm(as_completed(futures), total=len(futures), desc=f"grading {ex.id}",
-                               disable=not progress or not futures):
+            for future in tqdm(
+                as_completed(futures), total=len(futures), desc=f"grading {ex.id}", disable=not progress or not futures
+            ):
                 record = future.result()
                 if record["student"] in unsigned:
                     record["note"] = "the cached result was not signed by this grader: regraded"
@@ -585,15 +675,19 @@ def grade_folder(exercise_id: str, submissions: Path, out: Path | None = None, j
             print(f"gradebook: {db}")
             for note in notes:
                 print(f"gradebook: {note}")
-    print(f"{len(ordered)} submissions: {len(todo)} graded, {len(ordered) - len(todo)} unchanged since the last "
-          f"run; results in {out}")
+    print(
+        f"{len(ordered)} submissions: {len(todo)} graded, {len(ordered) - len(todo)} unchanged since the last "
+        f"run; results in {out}"
+    )
     if key_note:
         print(f"note: {key_note}")
     elif unsigned:
-        print(f"note: {len(unsigned)} cached result(s) were not signed by this grader (edited, or written by "
-              f"something else) and were regraded: {', '.join(unsigned)}")
+        print(
+            f"note: {len(unsigned)} cached result(s) were not signed by this grader (edited, or written by "
+            f"something else) and were regraded: {', '.join(unsigned)}"
+        )
     for student, why in [(r["student"], needs_a_look(r)) for r in ordered if needs_a_look(r)]:
-        print(f"needs a look: {student}: {one_line(why)[:2 * TEXT_CAP]}")
+        print(f"needs a look: {student}: {one_line(why)[: 2 * TEXT_CAP]}")
     for message in refused:
         print(f"not graded: {message}", file=sys.stderr)
     return 1 if refused else 0

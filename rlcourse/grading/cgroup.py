@@ -10,6 +10,7 @@ container): the group is made under the grader's own group of each controller an
 process it confines; :func:`release` removes it once that process has been reaped. Elsewhere (no permission, a
 unified v2 hierarchy without delegation) :func:`confine` returns no group and the per-process limits remain.
 """
+
 from __future__ import annotations
 
 import os
@@ -50,10 +51,14 @@ def confine(memory_mb: int, processes: int, cpus: float = 1.0) -> list[str]:
     is skipped (the per-process limits still hold)."""
     pid, made = os.getpid(), []
     settings = {  # (file, value, whether the group is useless without it)
-        "memory": [("memory.limit_in_bytes", str(memory_mb * 2**20), True),
-                   ("memory.memsw.limit_in_bytes", str(memory_mb * 2**20), False)],  # swap too, where accounted
-        "cpu": [("cpu.cfs_period_us", str(CPU_PERIOD_US), True),
-                ("cpu.cfs_quota_us", str(int(cpus * CPU_PERIOD_US)), True)],
+        "memory": [
+            ("memory.limit_in_bytes", str(memory_mb * 2**20), True),
+            ("memory.memsw.limit_in_bytes", str(memory_mb * 2**20), False),
+        ],  # swap too, where accounted
+        "cpu": [
+            ("cpu.cfs_period_us", str(CPU_PERIOD_US), True),
+            ("cpu.cfs_quota_us", str(int(cpus * CPU_PERIOD_US)), True),
+        ],
         "pids": [("pids.max", str(processes), True)],
     }
     for controller, base in _own_paths().items():
@@ -103,10 +108,12 @@ class Releaser:
 
     def __init__(self) -> None:
         # groups an earlier zygote left (it was killed before its questions ended): removed once empty
-        self.pending: list[str] = [os.path.join(ROOT, controller, base.lstrip("/"), name)
-                                   for controller, base in _own_paths().items()
-                                   for name in _listdir(os.path.join(ROOT, controller, base.lstrip("/")))
-                                   if name.startswith("rlcourse-")]
+        self.pending: list[str] = [
+            os.path.join(ROOT, controller, base.lstrip("/"), name)
+            for controller, base in _own_paths().items()
+            for name in _listdir(os.path.join(ROOT, controller, base.lstrip("/")))
+            if name.startswith("rlcourse-")
+        ]
 
     def release(self, pid: int | None = None) -> None:
         if pid is not None:

@@ -14,6 +14,7 @@ errors when the student's code raises (see :class:`~rlcourse.grading.sandbox.Stu
 Points belong to questions (``course.toml``); a question earns its points in proportion to the weight of
 the checks it passes.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
@@ -62,11 +63,15 @@ def check(question: str, name: str, weight: float = 1.0) -> Callable:
     def register(fn: Callable) -> Callable:
         collector = _COLLECTOR.get()
         if collector is None:
-            raise RuntimeError(f"check {name!r} of {question} is declared outside a check module being "
-                               "loaded; checks are declared only while rlcourse loads a check module")
+            raise RuntimeError(
+                f"check {name!r} of {question} is declared outside a check module being "
+                "loaded; checks are declared only while rlcourse loads a check module"
+            )
         if any(c.question == question and c.name == name for c in collector.checks):
-            raise RuntimeError(f"{collector.label} declares the check {name!r} of {question} twice; a check's "
-                               "name identifies it in feedback, so give each its own")
+            raise RuntimeError(
+                f"{collector.label} declares the check {name!r} of {question} twice; a check's "
+                "name identifies it in feedback, so give each its own"
+            )
         collector.checks.append(Check(question, name, fn, weight, collector.hidden))
         return fn
 
@@ -96,6 +101,7 @@ def public_checks() -> Any:
 
 # ---------------------------------------------------------------- comparisons
 
+
 def _fmt(x: Any) -> str:
     if isinstance(x, np.ndarray):
         if x.size <= 8:
@@ -118,8 +124,9 @@ def expect(condition: bool, message: str, *, call: str = "", hint: str = "") -> 
         _fail(message, call, hint)
 
 
-def expect_array(got: Any, expected: np.ndarray, *, call: str, atol: float = 1e-8, rtol: float = 1e-6,
-                 hint: str = "") -> None:
+def expect_array(
+    got: Any, expected: np.ndarray, *, call: str, atol: float = 1e-8, rtol: float = 1e-6, hint: str = ""
+) -> None:
     """``got`` must be a numeric array of ``expected``'s shape, equal within tolerances."""
     expected = np.asarray(expected)
     if isinstance(got, (list, tuple)):
@@ -160,8 +167,10 @@ def _values_differ(got: np.ndarray, expected: np.ndarray, bad: np.ndarray, atol:
     allowed = atol + rtol * abs(expected[index]) if np.isfinite(expected[index]) else 0.0
     slightly = "slightly " if np.isfinite(diff[index]) and diff[index] <= 10 * allowed else ""
     where = f" at index {index}" if index else ""
-    message = (f"values differ {slightly}beyond the tolerance ({_tolerance(atol, rtol)}): largest difference "
-               f"{_short(diff[index])}{where} (expected {expected[index]:.6g}, got {got[index]:.6g})")
+    message = (
+        f"values differ {slightly}beyond the tolerance ({_tolerance(atol, rtol)}): largest difference "
+        f"{_short(diff[index])}{where} (expected {expected[index]:.6g}, got {got[index]:.6g})"
+    )
     if expected.ndim:
         message += f"; {int(bad.sum())} of {bad.size} entries differ"
     if 1 < expected.size <= 8:
@@ -169,8 +178,9 @@ def _values_differ(got: np.ndarray, expected: np.ndarray, bad: np.ndarray, atol:
     return message
 
 
-def expect_close(got: Any, expected: float, *, call: str, atol: float = 1e-8, rtol: float = 1e-6,
-                 hint: str = "") -> None:
+def expect_close(
+    got: Any, expected: float, *, call: str, atol: float = 1e-8, rtol: float = 1e-6, hint: str = ""
+) -> None:
     """``got`` must be one real number close to ``expected``."""
     if isinstance(got, np.ndarray) and got.size == 1:
         got = got.reshape(())[()]
@@ -178,13 +188,18 @@ def expect_close(got: Any, expected: float, *, call: str, atol: float = 1e-8, rt
         _fail(f"expected a number, got {_fmt(got)}", call, hint)
     if not np.isclose(float(got), expected, atol=atol, rtol=rtol):
         difference = abs(float(got) - expected)
-        _fail(f"expected {expected:.6g}, got {float(got):.6g} (difference {_short(difference)}, beyond the tolerance "
-              f"{_tolerance(atol, rtol)})", call, hint)
+        _fail(
+            f"expected {expected:.6g}, got {float(got):.6g} (difference {_short(difference)}, beyond the tolerance "
+            f"{_tolerance(atol, rtol)})",
+            call,
+            hint,
+        )
 
 
 def expect_equal(got: Any, expected: Any, *, call: str, hint: str = "") -> None:
     """Exact equality of plain values (ints, strings, tuples, Fractions)."""
-    same_type = type(got) is type(expected) or (isinstance(got, (int, np.integer)) and not isinstance(got, bool)
-                                                and isinstance(expected, (int, np.integer)))
+    same_type = type(got) is type(expected) or (
+        isinstance(got, (int, np.integer)) and not isinstance(got, bool) and isinstance(expected, (int, np.integer))
+    )
     if not same_type or got != expected:
         _fail(f"expected {_fmt(expected)}, got {_fmt(got)}", call, hint)

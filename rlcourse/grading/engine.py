@@ -5,6 +5,7 @@ zygote that has imported the exercise's modules, :mod:`forkserver`), run the exe
 cells and the student's answer cells in it, then run the question's checks, which call into that process
 and compare in this one. A question's crash, timeout or memory blow-up costs that question only.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -41,13 +42,16 @@ class CheckResult:
     weight: float = 1.0
     hidden: bool = False
     traceback: str = ""
-    detail: str = ""    # a hidden check's own message and traceback: the instructor's records only
+    detail: str = ""  # a hidden check's own message and traceback: the instructor's records only
 
 
 # What a student reads of a hidden check that did not pass: its verdict, never its inputs, the values it expected
 # or the text of an exception (which the student's code could fill with its arguments).
-HIDDEN_SAYS = {"fail": "wrong on a hidden input", "error": "your code raised an exception on a hidden input",
-               "timeout": "no answer in time on a hidden input"}
+HIDDEN_SAYS = {
+    "fail": "wrong on a hidden input",
+    "error": "your code raised an exception on a hidden input",
+    "timeout": "no answer in time on a hidden input",
+}
 
 
 def _student_view(result: CheckResult, hint: str = "") -> CheckResult:
@@ -70,8 +74,8 @@ class QuestionResult:
     message: str
     manual: bool = False
     checks: list[CheckResult] = field(default_factory=list)
-    seconds: float = 0.0        # wall time of the question, its process's start included (not in the results)
-    longest_call: float = 0.0   # s, the longest wait for the answer to one call of the student's process
+    seconds: float = 0.0  # wall time of the question, its process's start included (not in the results)
+    longest_call: float = 0.0  # s, the longest wait for the answer to one call of the student's process
 
     @property
     def traceback(self) -> str:
@@ -101,13 +105,23 @@ class ExerciseResult:
     def to_dict(self, with_checks: bool = False) -> dict:
         questions = []
         for q in self.questions:
-            entry = {"id": q.id, "points": q.points, "max_points": q.max_points,
-                     "verdict": "manual" if q.manual else q.verdict, "message": q.message}
+            entry = {
+                "id": q.id,
+                "points": q.points,
+                "max_points": q.max_points,
+                "verdict": "manual" if q.manual else q.verdict,
+                "message": q.message,
+            }
             if with_checks:
                 entry["checks"] = [asdict(c) for c in q.checks]
             questions.append(entry)
-        return {"exercise": self.exercise, "score": self.score, "max_score": self.max_score,
-                "isolated": self.isolated, "questions": questions}
+        return {
+            "exercise": self.exercise,
+            "score": self.score,
+            "max_score": self.max_score,
+            "isolated": self.isolated,
+            "questions": questions,
+        }
 
 
 def load_checks(exercise: Exercise, hidden: bool) -> list[checks_mod.Check]:
@@ -174,8 +188,10 @@ def undefined_message(message: str, exercise: Exercise, answers: list[dict], cel
     name, cell = found[1], f"{exercise.id}-{owner.id}-answer"
     sources = {a["name"]: a["source"] for a in answers}
     if cell not in sources:
-        return (f"{name} is not defined: your notebook has no answer cell {cell} (deleted, or no longer a code "
-                f"cell); hint: copy that cell from a fresh copy of the exercise notebook and write {name} in it")
+        return (
+            f"{name} is not defined: your notebook has no answer cell {cell} (deleted, or no longer a code "
+            f"cell); hint: copy that cell from a fresh copy of the exercise notebook and write {name} in it"
+        )
     if cell in cell_errors:
         broken = cell_error(cell_errors[cell], sources[cell])
         return f"{name} is not defined: the answer cell {cell} did not run: {broken}"
@@ -183,19 +199,29 @@ def undefined_message(message: str, exercise: Exercise, answers: list[dict], cel
     if name in defined:
         return message
     instead = f"defines {', '.join(defined)} instead" if defined else "defines no function or class"
-    return (f"{name} is not defined: the answer cell {cell} {instead}; hint: keep the name the exercise gives "
-            f"(the checks call {name})")
+    return (
+        f"{name} is not defined: the answer cell {cell} {instead}; hint: keep the name the exercise gives "
+        f"(the checks call {name})"
+    )
 
 
-def grade_question(course: Course, exercise: Exercise, question: Question, answers: list[dict],
-                   setup: list[dict], question_checks: list[checks_mod.Check], library: str,
-                   isolate: bool = True) -> QuestionResult:
+def grade_question(
+    course: Course,
+    exercise: Exercise,
+    question: Question,
+    answers: list[dict],
+    setup: list[dict],
+    question_checks: list[checks_mod.Check],
+    library: str,
+    isolate: bool = True,
+) -> QuestionResult:
     started = time.perf_counter()
     results: list[CheckResult] = []
     hints: dict[int, str] = {}  # result index -> the failed check's hint (a hidden check shows students only that)
     fatal: StudentError | None = None
-    limits = Limits(seconds=exercise.time_limit_of(question), call_seconds=exercise.call_limit,
-                    memory_mb=exercise.memory_mb)
+    limits = Limits(
+        seconds=exercise.time_limit_of(question), call_seconds=exercise.call_limit, memory_mb=exercise.memory_mb
+    )
     # the zygote imports the preloads and whatever the set-up cells import, once for every question
     warm = list(dict.fromkeys([*exercise.preload, *imported_modules(setup)]))
     with StudentProcess(limits, preload=warm, library=library, isolate=isolate) as student:
@@ -207,8 +233,9 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
             fatal = err
         for chk in question_checks:
             if fatal is not None:
-                results.append(CheckResult(chk.name, fatal.verdict, fatal.message, chk.weight, chk.hidden,
-                                           fatal.traceback))
+                results.append(
+                    CheckResult(chk.name, fatal.verdict, fatal.message, chk.weight, chk.hidden, fatal.traceback)
+                )
                 continue
             try:
                 chk.fn(student)
@@ -229,8 +256,15 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
             except InstructorOnly as exc:  # the student bundle's preview: not decidable here, counted neither way
                 results.append(CheckResult(chk.name, "instructor", str(exc), chk.weight, chk.hidden))
             except Exception as exc:  # a bug in the check itself: say so rather than blame the student
-                results.append(CheckResult(chk.name, "error", f"the check itself failed ({exc!r}); "
-                                           "please tell the course staff", chk.weight, chk.hidden))
+                results.append(
+                    CheckResult(
+                        chk.name,
+                        "error",
+                        f"the check itself failed ({exc!r}); please tell the course staff",
+                        chk.weight,
+                        chk.hidden,
+                    )
+                )
         longest_call = student.longest_call
     results = [_student_view(r, hints.get(k, "")) for k, r in enumerate(results)]
     total = sum(r.weight for r in results if r.verdict != "instructor")
@@ -238,8 +272,17 @@ def grade_question(course: Course, exercise: Exercise, question: Question, answe
     points = round(question.points * earned / total, 4) if total else 0.0
     verdict = _worst([r.verdict for r in results]) if results else "error"
     message = question_message(results)
-    return QuestionResult(question.id, question.label, points, question.points, verdict, message,
-                          checks=results, seconds=time.perf_counter() - started, longest_call=longest_call)
+    return QuestionResult(
+        question.id,
+        question.label,
+        points,
+        question.points,
+        verdict,
+        message,
+        checks=results,
+        seconds=time.perf_counter() - started,
+        longest_call=longest_call,
+    )
 
 
 def _one_thread_per_pool_thread() -> None:
@@ -276,8 +319,9 @@ def check_jobs() -> int:
 Progress = Callable[[QuestionResult, int, int], None]  # a finished question, how many are done, of how many
 
 
-def _grade_each(one: Callable[[Question], QuestionResult], wanted: list[Question], jobs: int,
-                progress: Progress | None) -> list[QuestionResult]:
+def _grade_each(
+    one: Callable[[Question], QuestionResult], wanted: list[Question], jobs: int, progress: Progress | None
+) -> list[QuestionResult]:
     """``one`` of each question, in order, ``jobs`` at a time; ``progress`` hears of each as it finishes."""
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
         futures = [pool.submit(one, q) for q in wanted]
@@ -287,9 +331,17 @@ def _grade_each(one: Callable[[Question], QuestionResult], wanted: list[Question
         return [future.result() for future in futures]
 
 
-def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bool = False,
-                   questions: list[str] | None = None, jobs: int = 1, course: Course | None = None,
-                   isolation: str = "required", progress: Progress | None = None) -> ExerciseResult:
+def grade_notebook(
+    exercise_id: str,
+    notebook: Path | None = None,
+    *,
+    hidden: bool = False,
+    questions: list[str] | None = None,
+    jobs: int = 1,
+    course: Course | None = None,
+    isolation: str = "required",
+    progress: Progress | None = None,
+) -> ExerciseResult:
     """Grade a notebook of ``exercise_id`` (default: the released student notebook).
 
     ``isolation``: ``"required"`` (the grade of record: refuse with :class:`IsolationUnavailable` where
@@ -318,10 +370,12 @@ def grade_notebook(exercise_id: str, notebook: Path | None = None, *, hidden: bo
     def one(q: Question) -> QuestionResult:
         _one_thread_per_pool_thread()
         if q.manual:
-            return QuestionResult(q.id, q.label, 0.0, q.points, "manual",
-                                  "graded by hand (not counted here)", manual=True)
-        return grade_question(course, exercise, q, answers, setup, [c for c in all_checks if c.question == q.id],
-                              library, isolate)
+            return QuestionResult(
+                q.id, q.label, 0.0, q.points, "manual", "graded by hand (not counted here)", manual=True
+            )
+        return grade_question(
+            course, exercise, q, answers, setup, [c for c in all_checks if c.question == q.id], library, isolate
+        )
 
     try:
         results = _grade_each(one, wanted, jobs, progress)

@@ -10,6 +10,7 @@ Protocol: the checker sends, over a Unix socket, a JSON request with the child's
 limits, and three pipe ends (SCM_RIGHTS): the child's requests (its stdin), its answers, and a status
 pipe on which the zygote writes the child's wait status when it reaps it. The zygote answers the pid.
 """
+
 from __future__ import annotations
 
 import atexit
@@ -91,8 +92,14 @@ class Zygote:
         config = json.dumps({"preload": list(preload), "library": library, "isolate": isolate, "home": self.home})
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "rlcourse.grading.forkserver", str(theirs.fileno()), config],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            pass_fds=(theirs.fileno(),), env=worker_env(self.home, library), cwd=self.home, start_new_session=True)
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            pass_fds=(theirs.fileno(),),
+            env=worker_env(self.home, library),
+            cwd=self.home,
+            start_new_session=True,
+        )
         theirs.close()
 
     def alive(self) -> bool:
@@ -105,8 +112,15 @@ class Zygote:
         stdin_r, stdin_w = wide_pipe()
         status_r, status_w = os.pipe()
         ready_r, ready_w = os.pipe()  # the child writes b"R" on it once jailed, before any student code runs
-        request = json.dumps({"scratch": scratch, "memory_mb": limits.memory_mb, "cpu_seconds": cpu_seconds,
-                              "scratch_mb": limits.scratch_mb, "processes": limits.processes}).encode()
+        request = json.dumps(
+            {
+                "scratch": scratch,
+                "memory_mb": limits.memory_mb,
+                "cpu_seconds": cpu_seconds,
+                "scratch_mb": limits.scratch_mb,
+                "processes": limits.processes,
+            }
+        ).encode()
         try:
             with self._lock:
                 socket.send_fds(self._sock, [request], [stdin_r, answer_fd, status_w, ready_w])
@@ -158,6 +172,7 @@ def _close_all() -> None:
 
 # ---------------------------------------------------------------- the zygote's side
 
+
 def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int, ready_fd: int) -> None:
     """In the forked child: jail itself (when asked), become what ``python -m rlcourse.grading.worker`` would
     be, then serve. A jail that cannot be set up is reported on the answer pipe; no student code runs then."""
@@ -173,15 +188,29 @@ def _child(request: dict, config: dict, stdin_fd: int, answer_fd: int, ready_fd:
     for fd in (stdin_fd, devnull):
         os.close(fd)
     if config["isolate"]:
-        spec = jail.JailSpec(mountpoint=config["mountpoint"], read_only=config["read_only"],
-                             scratch_mb=request["scratch_mb"], memory_mb=request["memory_mb"],
-                             cpu_seconds=request["cpu_seconds"], processes=request["processes"],
-                             keep_fds=[answer_fd, ready_fd])
+        spec = jail.JailSpec(
+            mountpoint=config["mountpoint"],
+            read_only=config["read_only"],
+            scratch_mb=request["scratch_mb"],
+            memory_mb=request["memory_mb"],
+            cpu_seconds=request["cpu_seconds"],
+            processes=request["processes"],
+            keep_fds=[answer_fd, ready_fd],
+        )
         try:
             jail.enter(spec)
         except jail.JailError as exc:
-            os.write(answer_fd, wire.dumps({"ok": False, "kind": "isolation", "stdout": "",
-                                            "message": f"the grading jail could not be set up here: {exc}"}))
+            os.write(
+                answer_fd,
+                wire.dumps(
+                    {
+                        "ok": False,
+                        "kind": "isolation",
+                        "stdout": "",
+                        "message": f"the grading jail could not be set up here: {exc}",
+                    }
+                ),
+            )
             os._exit(jail.EXIT_NO_JAIL)
     else:
         os.chdir(request["scratch"])

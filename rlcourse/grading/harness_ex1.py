@@ -9,6 +9,7 @@
   (which can only live in the student's process: ``probes.sample_actions`` draws them there and returns them
   raw), checked to be ``n`` valid actions before the checker counts them.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,14 +38,16 @@ def references_answer() -> bool:
         return False
 
 
-def learning_steps(student, seeds: tuple[int, ...] = mc.LEARNING_CHECK.seeds,
-                   episodes: int = mc.LEARNING_CHECK.episodes) -> np.ndarray:
+def learning_steps(
+    student, seeds: tuple[int, ...] = mc.LEARNING_CHECK.seeds, episodes: int = mc.LEARNING_CHECK.episodes
+) -> np.ndarray:
     """Steps per episode (len(seeds), episodes) of ex1 q5's training runs with the student's four functions.
 
     A value the loop cannot use (wrong shape, not an action) fails the check with what came back."""
     try:
-        return mc.learning_check_run(student_steps(student), seeds, episodes, verify=references_answer(),
-                                     time_budget=student.seconds_left())
+        return mc.learning_check_run(
+            student_steps(student), seeds, episodes, verify=references_answer(), time_budget=student.seconds_left()
+        )
     except mc.LearningCheckError as err:
         raise CheckFailed(f"the training loop stopped: {err}") from None
 
@@ -53,10 +56,13 @@ def sampled_actions(student, q, epsilon: float, n: int, seed: int) -> np.ndarray
     """``n`` successive actions of the student's ``epsilon_greedy(q, epsilon, rng)``, one Generator seeded
     ``seed`` for all of them; shape (n,) int64, each in 0..len(q)-1 (else the check fails)."""
     q = np.asarray(q, dtype=float)
-    got = student.run("rlcourse.grading.probes:sample_actions", wire.student_ref("epsilon_greedy"), q, epsilon, n,
-                      seed)
-    if not (isinstance(got, np.ndarray) and got.shape == (n,) and got.dtype.kind in "iu"
-            and bool(np.all((got >= 0) & (got < len(q))))):
+    got = student.run("rlcourse.grading.probes:sample_actions", wire.student_ref("epsilon_greedy"), q, epsilon, n, seed)
+    if not (
+        isinstance(got, np.ndarray)
+        and got.shape == (n,)
+        and got.dtype.kind in "iu"
+        and bool(np.all((got >= 0) & (got < len(q))))
+    ):
         raise CheckFailed(f"expected {n} actions in 0..{len(q) - 1}, got {got!r:.200}")
     return got.astype(np.int64)
 
@@ -80,8 +86,11 @@ class LocalStudent:
         kwargs = wire.from_plain(wire.to_plain(kwargs), self._resolve)
         before = [np.array(a) if isinstance(a, np.ndarray) else None for a in args]
         value = fn(*args, **kwargs)
-        self.last_mutated = [i for i, (a, b) in enumerate(zip(args, before))
-                             if b is not None and not (a.shape == b.shape and np.array_equal(a, b, equal_nan=True))]
+        self.last_mutated = [
+            i
+            for i, (a, b) in enumerate(zip(args, before))
+            if b is not None and not (a.shape == b.shape and np.array_equal(a, b, equal_nan=True))
+        ]
         return wire.from_plain(wire.to_plain(value))
 
     def seconds_left(self) -> float | None:

@@ -13,6 +13,7 @@ points (the tabular limit's gaps, A-split's values, the loss's derivatives) is c
   which cannot cross the wire as a graph, and its value at four points near the transition's Q-values), from
   which the gradient "without StopGradient" is taken here by central differences.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -36,8 +37,9 @@ def gradients(student, requests: list, common: list = ()) -> list[np.ndarray]:
     """The student's gradient functions on ``requests`` ``[(name, args), ...]`` in one request; each value a
     real array of the shape of its ``weights`` (the first argument, or ``common[j]`` for ``chain_common(j)``),
     else the check fails."""
-    values = student.run("rlcourse.grading.probes:call_chain",
-                         [[student_ref(name), list(args)] for name, args in requests], list(common))
+    values = student.run(
+        "rlcourse.grading.probes:call_chain", [[student_ref(name), list(args)] for name, args in requests], list(common)
+    )
     if not isinstance(values, list) or len(values) != len(requests):
         raise CheckFailed(f"{len(requests)} calls came back as {type(values).__name__} values")
     found = []
@@ -45,12 +47,14 @@ def gradients(student, requests: list, common: list = ()) -> list[np.ndarray]:
         weights = args[0]
         if isinstance(weights, dict) and "__common__" in weights:
             weights = common[weights["__common__"]]
-        found.append(_real_array(value, np.shape(weights), f"{name} returned, for weights of shape "
-                                 f"{np.shape(weights)}, a value"))
+        found.append(
+            _real_array(value, np.shape(weights), f"{name} returned, for weights of shape {np.shape(weights)}, a value")
+        )
     return found
 
 
 # ---------------------------------------------------------------- q5 the tabular limit
+
 
 def tabular_limit(student, **kwargs) -> tl.TabularLimit:
     """:func:`rlcourse.semi_gradient.tabular_limit.tabular_limit_gaps` (same keyword arguments) with the student's
@@ -64,10 +68,12 @@ def tabular_limit(student, **kwargs) -> tl.TabularLimit:
         def gradient(*args):
             asked.append((name, args))
             return np.zeros(np.shape(args[0]))
+
         return gradient
 
-    tl.tabular_limit_gaps(semi_gradient_fn=recorder("semi_gradient"), full_gradient_fn=recorder("full_gradient"),
-                          **kwargs)
+    tl.tabular_limit_gaps(
+        semi_gradient_fn=recorder("semi_gradient"), full_gradient_fn=recorder("full_gradient"), **kwargs
+    )
     weights = asked[0][1][0]  # every step starts from the same weights: sent once
     requests = [(name, (probes.chain_common(0), *args[1:]) if args[0] is weights else args) for name, args in asked]
     answers = iter(zip(asked, gradients(student, requests, [weights])))
@@ -77,13 +83,16 @@ def tabular_limit(student, **kwargs) -> tl.TabularLimit:
             (asked_name, _), value = next(answers)
             assert asked_name == name, "tabular_limit_gaps asked in another order the second time"
             return value
+
         return gradient
 
-    return tl.tabular_limit_gaps(semi_gradient_fn=answerer("semi_gradient"),
-                                 full_gradient_fn=answerer("full_gradient"), **kwargs)
+    return tl.tabular_limit_gaps(
+        semi_gradient_fn=answerer("semi_gradient"), full_gradient_fn=answerer("full_gradient"), **kwargs
+    )
 
 
 # ---------------------------------------------------------------- q6 A-split
+
 
 def _env(presplit: bool):
     return APresplitEnv(aliased=False) if presplit else ASplitEnv()
@@ -95,8 +104,14 @@ def _v_args(w, x, reward, x_next, terminated, gamma) -> tuple:
     return (np.asarray(w, dtype=float)[None, :], x, 0, float(reward), x_next, 0, bool(terminated), float(gamma))
 
 
-def asplit_sampled(student, names: tuple[str, ...] = ("semi_gradient", "full_gradient"), episodes: int = 5000,
-                   alpha: float = 0.02, seed: int = 0, presplit: bool = False) -> dict[str, np.ndarray]:
+def asplit_sampled(
+    student,
+    names: tuple[str, ...] = ("semi_gradient", "full_gradient"),
+    episodes: int = 5000,
+    alpha: float = 0.02,
+    seed: int = 0,
+    presplit: bool = False,
+) -> dict[str, np.ndarray]:
     """Sampled TD(0) from w = 0 with each of the student's gradients ``names``, as :func:`rlcourse.semi_gradient.asplit.run_td`
     runs it: name → the mean weights over the second half of the episodes.
 
@@ -114,8 +129,9 @@ def asplit_sampled(student, names: tuple[str, ...] = ("semi_gradient", "full_gra
             done = False
             while not done:
                 obs_next, reward, terminated, truncated, _ = env.step(0)
-                requests = [(name, _v_args(weights[name], x[obs], reward, x[obs_next], terminated, GAMMA))
-                            for name in names]
+                requests = [
+                    (name, _v_args(weights[name], x[obs], reward, x[obs_next], terminated, GAMMA)) for name in names
+                ]
                 for name, grad in zip(names, gradients(student, requests)):
                     weights[name] = weights[name] - alpha * grad[0]
                 obs, done = obs_next, terminated or truncated
@@ -125,8 +141,13 @@ def asplit_sampled(student, names: tuple[str, ...] = ("semi_gradient", "full_gra
     return {name: tail_average(trajectory[name]) for name in names}
 
 
-def asplit_expected(student, names: tuple[str, ...] = ("semi_gradient", "full_gradient"), sweeps: int = 300,
-                    alpha: float = 0.5, presplit: bool = False) -> dict[str, np.ndarray]:
+def asplit_expected(
+    student,
+    names: tuple[str, ...] = ("semi_gradient", "full_gradient"),
+    sweeps: int = 300,
+    alpha: float = 0.5,
+    presplit: bool = False,
+) -> dict[str, np.ndarray]:
     """Noise-free expected updates on A-split (or the tabular A-presplit) with each of the student's ``names``:
 
         w ← w − α Σ_s d(s) Σ_s' P(s, s') g(w; x(s), R(s, s'), x(s'), s' terminal)
@@ -136,13 +157,20 @@ def asplit_expected(student, names: tuple[str, ...] = ("semi_gradient", "full_gr
     env = _env(presplit)
     mrp = linear_mrp(env, GAMMA)
     x = mrp.features
-    pairs = [(s, s2, mrp.weighting[s] * mrp.transitions[s, s2]) for s in range(len(x)) for s2 in range(len(x))
-             if mrp.weighting[s] * mrp.transitions[s, s2] > 0]
+    pairs = [
+        (s, s2, mrp.weighting[s] * mrp.transitions[s, s2])
+        for s in range(len(x))
+        for s2 in range(len(x))
+        if mrp.weighting[s] * mrp.transitions[s, s2] > 0
+    ]
     weights = {name: np.zeros(x.shape[1]) for name in names}
     with np.errstate(all="ignore"):
         for _ in range(sweeps):
-            requests = [(name, _v_args(weights[name], x[s], mrp.rewards[s, s2], x[s2], env.terminal[s2], GAMMA))
-                        for name in names for s, s2, _ in pairs]
+            requests = [
+                (name, _v_args(weights[name], x[s], mrp.rewards[s, s2], x[s2], env.terminal[s2], GAMMA))
+                for name in names
+                for s, s2, _ in pairs
+            ]
             grads = iter(gradients(student, requests))
             for name in names:
                 weights[name] = weights[name] - alpha * sum(p * next(grads)[0] for _, _, p in pairs)
@@ -165,8 +193,19 @@ def loss_gradients(student, weights, phi, action, reward, phi_next, action_next,
     weights, phi, phi_next = (np.asarray(v, dtype=float) for v in (weights, phi, phi_next))
     qa, qb = float(weights[action] @ phi), float(weights[action_next] @ phi_next)
     points = [(qa + STEP, qb), (qa - STEP, qb), (qa, qb + STEP), (qa, qb - STEP)]
-    got = student.run("rlcourse.grading.probes:loss_gradients", student_ref("semi_gradient_loss"), weights, phi,
-                      action, reward, phi_next, action_next, terminated, gamma, points)
+    got = student.run(
+        "rlcourse.grading.probes:loss_gradients",
+        student_ref("semi_gradient_loss"),
+        weights,
+        phi,
+        action,
+        reward,
+        phi_next,
+        action_next,
+        terminated,
+        gamma,
+        points,
+    )
     value, autograd, at = _loss_fields(got, weights.shape, len(points))
     d_sa, d_next = (at[0] - at[1]) / (2 * STEP), (at[2] - at[3]) / (2 * STEP)
     without = np.zeros(weights.shape)
@@ -178,8 +217,18 @@ def loss_gradients(student, weights, phi, action, reward, phi_next, action_next,
 def batch_loss_gradient(student, weights, phi, action, reward, phi_next, action_next, terminated, gamma) -> dict:
     """The student's ``semi_gradient_loss`` on a batch of transitions (see ``probes.batch_loss_gradient``):
     ``value`` and ``autograd``, checked for their kind and shape."""
-    got = student.run("rlcourse.grading.probes:batch_loss_gradient", student_ref("semi_gradient_loss"), weights,
-                      phi, action, reward, phi_next, action_next, terminated, gamma)
+    got = student.run(
+        "rlcourse.grading.probes:batch_loss_gradient",
+        student_ref("semi_gradient_loss"),
+        weights,
+        phi,
+        action,
+        reward,
+        phi_next,
+        action_next,
+        terminated,
+        gamma,
+    )
     value, autograd, _ = _loss_fields(got, np.shape(weights), 0)
     return {"value": value, "autograd": autograd}
 

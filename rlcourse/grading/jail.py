@@ -19,6 +19,7 @@ binary, so it costs a fork and a dozen mounts, ~5 ms, instead of a new interpret
 The process that calls :func:`enter` forks: the parent stays outside the PID namespace only to wait for the
 jailed child and end the way it ended (so the forking zygote reaps a status, and killing it kills the jail).
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -39,11 +40,11 @@ MNT_DETACH = 0x2
 PR_SET_PDEATHSIG, PR_SET_DUMPABLE, PR_SET_NO_NEW_PRIVS = 1, 4, 38
 SYS_PIVOT_ROOT = {"x86_64": 155, "aarch64": 41}
 SYS_CAPSET = {"x86_64": 126, "aarch64": 91}
-STUDENT_UID_BASE = 100_000   # + the intermediate process's pid: a uid no file and no other student has
-INSIDE_UID = 1000            # the student's uid as seen inside a user namespace
+STUDENT_UID_BASE = 100_000  # + the intermediate process's pid: a uid no file and no other student has
+INSIDE_UID = 1000  # the student's uid as seen inside a user namespace
 DEVICES = ("null", "zero", "full", "random", "urandom")
 ETC_FILES = ("ld.so.cache", "ld.so.conf", "ld.so.conf.d", "localtime", "nsswitch.conf", "fonts", "mime.types")
-EXIT_NO_JAIL = 121           # the jail could not be set up: the grader's problem, never the student's
+EXIT_NO_JAIL = 121  # the jail could not be set up: the grader's problem, never the student's
 
 
 class JailError(OSError):
@@ -53,14 +54,15 @@ class JailError(OSError):
 @dataclass
 class JailSpec:
     """What the jailed process may see and use."""
-    mountpoint: str                  # an empty directory of the zygote's, the new root is mounted over it
-    read_only: list[str]             # host paths bound read-only at the same path (runtime, packages, library)
-    scratch_mb: int = 64             # the scratch tmpfs (cwd, HOME, TMPDIR) and /dev/shm
-    memory_mb: int = 3072            # address space
+
+    mountpoint: str  # an empty directory of the zygote's, the new root is mounted over it
+    read_only: list[str]  # host paths bound read-only at the same path (runtime, packages, library)
+    scratch_mb: int = 64  # the scratch tmpfs (cwd, HOME, TMPDIR) and /dev/shm
+    memory_mb: int = 3072  # address space
     cpu_seconds: int = 60
-    processes: int = 64              # processes and threads of the student's uid
+    processes: int = 64  # processes and threads of the student's uid
     open_files: int = 256
-    file_mb: int = 64                # largest file written
+    file_mb: int = 64  # largest file written
     keep_fds: list[int] = field(default_factory=list)
 
 
@@ -78,9 +80,11 @@ def _unshare(flags: int) -> None:
 
 
 def _mount(source: str | None, target: str, fstype: str | None, flags: int, data: str | None = None) -> None:
-    enc = (lambda s: s.encode() if s is not None else None)
-    _check(_libc.mount(enc(source), enc(target), enc(fstype), ctypes.c_ulong(flags), enc(data)),
-           f"mount {source or fstype} on {target}")
+    enc = lambda s: s.encode() if s is not None else None
+    _check(
+        _libc.mount(enc(source), enc(target), enc(fstype), ctypes.c_ulong(flags), enc(data)),
+        f"mount {source or fstype} on {target}",
+    )
 
 
 def _prctl(option: int, value: int) -> None:
@@ -135,16 +139,30 @@ def _build_root(spec: JailSpec, uid_option: str) -> None:
     for name in DEVICES:
         open(f"{dev}/{name}", "w").close()
         _mount(f"/dev/{name}", f"{dev}/{name}", None, MS_BIND)
-    for name, target in (("fd", "/proc/self/fd"), ("stdin", "/proc/self/fd/0"), ("stdout", "/proc/self/fd/1"),
-                         ("stderr", "/proc/self/fd/2")):
+    for name, target in (
+        ("fd", "/proc/self/fd"),
+        ("stdin", "/proc/self/fd/0"),
+        ("stdout", "/proc/self/fd/1"),
+        ("stderr", "/proc/self/fd/2"),
+    ):
         os.symlink(target, f"{dev}/{name}")
     os.makedirs(dev + "/shm")
-    _mount("tmpfs", dev + "/shm", "tmpfs", MS_NOSUID | MS_NODEV,
-           f"size={spec.scratch_mb}m,nr_inodes=1024,mode=0700,{uid_option}")
+    _mount(
+        "tmpfs",
+        dev + "/shm",
+        "tmpfs",
+        MS_NOSUID | MS_NODEV,
+        f"size={spec.scratch_mb}m,nr_inodes=1024,mode=0700,{uid_option}",
+    )
     scratch = root + "/scratch"
     os.makedirs(scratch)
-    _mount("tmpfs", scratch, "tmpfs", MS_NOSUID | MS_NODEV,
-           f"size={spec.scratch_mb}m,nr_inodes=4096,mode=0700,{uid_option}")
+    _mount(
+        "tmpfs",
+        scratch,
+        "tmpfs",
+        MS_NOSUID | MS_NODEV,
+        f"size={spec.scratch_mb}m,nr_inodes=4096,mode=0700,{uid_option}",
+    )
     if not os.path.lexists(root + "/tmp"):  # else a read-only path lives under /tmp; TMPDIR says /scratch
         os.symlink("/scratch", root + "/tmp")
     os.makedirs(root + "/proc")
@@ -161,7 +179,7 @@ def _build_root(spec: JailSpec, uid_option: str) -> None:
 
 def _drop_capabilities() -> None:
     header = (ctypes.c_uint32 * 2)(0x20080522, 0)  # _LINUX_CAPABILITY_VERSION_3, this thread
-    data = (ctypes.c_uint32 * 6)()                  # effective, permitted, inheritable: all empty
+    data = (ctypes.c_uint32 * 6)()  # effective, permitted, inheritable: all empty
     _check(_syscall(SYS_CAPSET, header, data), "capset")
 
 
@@ -183,9 +201,14 @@ def _become_student(as_root: bool, student_uid: int) -> None:
 
 def _limit(spec: JailSpec) -> None:
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # an over-large write fails instead of killing the process
-    limits = {resource.RLIMIT_AS: spec.memory_mb * 2**20, resource.RLIMIT_CPU: spec.cpu_seconds,
-              resource.RLIMIT_NPROC: spec.processes, resource.RLIMIT_NOFILE: spec.open_files,
-              resource.RLIMIT_FSIZE: spec.file_mb * 2**20, resource.RLIMIT_CORE: 0}
+    limits = {
+        resource.RLIMIT_AS: spec.memory_mb * 2**20,
+        resource.RLIMIT_CPU: spec.cpu_seconds,
+        resource.RLIMIT_NPROC: spec.processes,
+        resource.RLIMIT_NOFILE: spec.open_files,
+        resource.RLIMIT_FSIZE: spec.file_mb * 2**20,
+        resource.RLIMIT_CORE: 0,
+    }
     for which, value in limits.items():
         resource.setrlimit(which, (value, value))
 

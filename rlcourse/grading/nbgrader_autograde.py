@@ -13,6 +13,7 @@ and writes each test cell's output, which nbgrader's SaveAutoGrades then reads:
 
 So ``nbgrader autograde`` gives the points of ``rlcourse grade`` and ``rlcourse check --hidden``.
 """
+
 from __future__ import annotations
 
 import textwrap
@@ -55,9 +56,17 @@ def question_text(q) -> str:
 
 def points_outputs(q) -> list[NotebookNode]:
     """A test cell's outputs for an engine-graded question: its lines, then its points as the cell's value."""
-    return [from_dict({"output_type": "stream", "name": "stdout", "text": question_text(q)}),
-            from_dict({"output_type": "execute_result", "execution_count": None, "metadata": {},
-                       "data": {"text/plain": repr(float(q.points))}})]
+    return [
+        from_dict({"output_type": "stream", "name": "stdout", "text": question_text(q)}),
+        from_dict(
+            {
+                "output_type": "execute_result",
+                "execution_count": None,
+                "metadata": {},
+                "data": {"text/plain": repr(float(q.points))},
+            }
+        ),
+    ]
 
 
 def error_outputs(message: str) -> list[NotebookNode]:
@@ -66,8 +75,9 @@ def error_outputs(message: str) -> list[NotebookNode]:
     return [from_dict({"output_type": "error", "ename": "NotGraded", "evalue": text, "traceback": [text]})]
 
 
-def engine_outputs(course_root: Path, assignment: str, notebook_id: str, submitted: Path,
-                   jobs: int = 1) -> dict[str, list[NotebookNode]]:
+def engine_outputs(
+    course_root: Path, assignment: str, notebook_id: str, submitted: Path, jobs: int = 1
+) -> dict[str, list[NotebookNode]]:
     """The outputs of each test cell (by grade_id) of ``submitted`` as graded by the engine, hidden checks
     included; a submission the engine cannot read gets an error output in every test cell."""
     # imported here: every nbgrader command loads this module with its configuration, only autograde grades
@@ -79,8 +89,9 @@ def engine_outputs(course_root: Path, assignment: str, notebook_id: str, submitt
     course = load_course(course_root)
     exercise = course.exercise(assignment)
     if Path(exercise.notebook).stem != notebook_id:
-        raise CourseError(f"nbgrader notebook {notebook_id!r} of {assignment} is not the exercise's notebook "
-                          f"{exercise.notebook}")
+        raise CourseError(
+            f"nbgrader notebook {notebook_id!r} of {assignment} is not the exercise's notebook {exercise.notebook}"
+        )
     try:
         result = grade_notebook(exercise.id, submitted, hidden=True, jobs=jobs, course=course)
     except NotebookError as exc:  # the student reads this: their file's name, not the grader's path to it
@@ -105,7 +116,8 @@ def fill_test_cells(nb: NotebookNode, outputs: dict[str, list[NotebookNode]]) ->
         if cell.cell_type == "code" and utils.is_grade(cell) and not utils.is_solution(cell):
             gid = cell.metadata.nbgrader["grade_id"]
             cell.outputs = outputs.get(gid) or error_outputs(
-                f"test cell {gid} is not a question's check cell: the grading engine gives it no points")
+                f"test cell {gid} is not a question's check cell: the grading engine gives it no points"
+            )
 
 
 def _coursedir(node):
@@ -131,6 +143,14 @@ class EngineGrades(NbGraderPreprocessor):
         ids = resources["nbgrader"]
         coursedir = _coursedir(self)
         folder = coursedir.format_path(coursedir.submitted_directory, ids["student"], ids["assignment"])
-        fill_test_cells(nb, engine_outputs(Path(coursedir.root), ids["assignment"], ids["notebook"],
-                                           Path(folder) / f"{ids['notebook']}.ipynb", jobs=self.jobs))
+        fill_test_cells(
+            nb,
+            engine_outputs(
+                Path(coursedir.root),
+                ids["assignment"],
+                ids["notebook"],
+                Path(folder) / f"{ids['notebook']}.ipynb",
+                jobs=self.jobs,
+            ),
+        )
         return nb, resources

@@ -6,6 +6,7 @@ Cells are named by their nbgrader ``grade_id``:
 ``exN-qK-check``  the autograded test cell, holding the question's points.
 Only set-up and answer cells run when grading: experiments and plots elsewhere in the notebook do not.
 """
+
 from __future__ import annotations
 
 import ast
@@ -17,7 +18,7 @@ import stat
 import threading
 from pathlib import Path
 
-MAX_NOTEBOOK_BYTES = 16 * 2**20   # a notebook with its outputs cleared is far smaller
+MAX_NOTEBOOK_BYTES = 16 * 2**20  # a notebook with its outputs cleared is far smaller
 _OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
 _SAVE_AGAIN = "open it in Jupyter and save it again (or paste your answers into a fresh copy of the exercise)"
 
@@ -27,18 +28,30 @@ class NotebookError(ValueError):
 
 
 def _file_kind(mode: int) -> str:
-    kinds = [(stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISCHR, "a character device"),
-             (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")]
+    kinds = [
+        (stat.S_ISFIFO, "a named pipe (FIFO)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ]
     return next((kind for test, kind in kinds if test(mode)), "not a regular file")
 
 
 def _too_big(name: str, size: int, limit: int) -> NotebookError:
-    return NotebookError(f"{name} is {size / 2**20:.1f} MB, more than the {limit / 2**20:g} MB a notebook may be; "
-                         "clear its outputs (Kernel > Restart & Clear Output), save it and submit it again")
+    return NotebookError(
+        f"{name} is {size / 2**20:.1f} MB, more than the {limit / 2**20:g} MB a notebook may be; "
+        "clear its outputs (Kernel > Restart & Clear Output), save it and submit it again"
+    )
 
 
-def read_regular(path: Path | str, name: str | None = None, *, dir_fd: int | None = None,
-                 limit: int = MAX_NOTEBOOK_BYTES, single_name: bool = False) -> bytes:
+def read_regular(
+    path: Path | str,
+    name: str | None = None,
+    *,
+    dir_fd: int | None = None,
+    limit: int = MAX_NOTEBOOK_BYTES,
+    single_name: bool = False,
+) -> bytes:
     """The bytes of ``path`` (relative to ``dir_fd`` if given) when it is a regular file of at most ``limit``
     bytes (and, with ``single_name``, not a hard link shared with another name, such as a course file). It never
     follows a symbolic link, never waits on a FIFO and never reads a device; messages call the file ``name``
@@ -57,11 +70,14 @@ def read_regular(path: Path | str, name: str | None = None, *, dir_fd: int | Non
         if stat.S_ISDIR(info.st_mode):
             raise NotebookError(f"{name} is a folder, not a notebook")
         if not stat.S_ISREG(info.st_mode):
-            raise NotebookError(f"{name} is {_file_kind(info.st_mode)}, not a notebook file; submit the notebook "
-                                "file itself")
+            raise NotebookError(
+                f"{name} is {_file_kind(info.st_mode)}, not a notebook file; submit the notebook file itself"
+            )
         if single_name and info.st_nlink > 1:
-            raise NotebookError(f"{name} is a hard link ({info.st_nlink} names for one file), not a file of its "
-                                "own; submit a copy of the notebook")
+            raise NotebookError(
+                f"{name} is a hard link ({info.st_nlink} names for one file), not a file of its "
+                "own; submit a copy of the notebook"
+            )
         if info.st_size > limit:
             raise _too_big(name, info.st_size, limit)
         return _read_at_most(fd, name, limit)
@@ -94,8 +110,10 @@ def parse_notebook(raw: bytes, name: str) -> dict:
         nb = json.loads(raw)
     except (ValueError, RecursionError) as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
         reason = exc if isinstance(exc, ValueError) else "nested too deeply"
-        raise NotebookError(f"{name} is not a valid notebook: it is not JSON ({reason}); "
-                            "was it saved as a script or damaged in an editor?") from None
+        raise NotebookError(
+            f"{name} is not a valid notebook: it is not JSON ({reason}); "
+            "was it saved as a script or damaged in an editor?"
+        ) from None
     if not isinstance(nb, dict) or not isinstance(nb.get("cells"), list):
         raise NotebookError(f"{name} is JSON but not a Jupyter notebook (no list of cells)")
     problem = _shape_problem(nb)
@@ -179,11 +197,14 @@ def exercise_of(nb: dict) -> str | None:
 def check_belongs(nb: dict, exercise: str, path: Path | str) -> None:
     owner = exercise_of(nb)
     if owner is not None and owner != exercise:
-        raise NotebookError(f"{path} is the notebook of {owner}, not {exercise}: "
-                            f"run `rlcourse check {owner} --notebook {path}`")
+        raise NotebookError(
+            f"{path} is the notebook of {owner}, not {exercise}: run `rlcourse check {owner} --notebook {path}`"
+        )
     if not any(grade_id(c).startswith(f"{exercise}-") for c in nb["cells"]):
-        raise NotebookError(f"{path} has none of {exercise}'s answer cells (nbgrader ids like "
-                            f"{exercise}-q1-answer); is it the {exercise} notebook?")
+        raise NotebookError(
+            f"{path} has none of {exercise}'s answer cells (nbgrader ids like "
+            f"{exercise}-q1-answer); is it the {exercise} notebook?"
+        )
 
 
 def answer_cells(nb: dict, exercise: str) -> list[dict]:
@@ -224,8 +245,11 @@ def cell_error(trace: str, source: str) -> str:
 
 
 def setup_cells(nb: dict, exercise: str) -> list[dict]:
-    return [{"name": grade_id(c), "source": _source(c)} for c in nb["cells"]
-            if c.get("cell_type") == "code" and grade_id(c).startswith(f"{exercise}-setup")]
+    return [
+        {"name": grade_id(c), "source": _source(c)}
+        for c in nb["cells"]
+        if c.get("cell_type") == "code" and grade_id(c).startswith(f"{exercise}-setup")
+    ]
 
 
 _PARSE = threading.Lock()
@@ -249,8 +273,13 @@ def imported_modules(cells: list[dict]) -> list[str]:
         except SyntaxError:
             continue
         for node in ast.walk(tree):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module]
+                if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module
+                else []
+            )
             found += [n for n in names if n not in found]
     return found
 

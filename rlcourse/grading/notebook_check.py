@@ -4,6 +4,7 @@ configuration writes the test cells' outputs from the engine, :mod:`rlcourse.gra
 It grades the notebook's saved file with the same engine as ``rlcourse check`` (so both give the same
 points for the same notebook), and warns when what ran in the kernel differs from what is saved.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -56,8 +57,11 @@ def locate_notebook(exercises: set[str]) -> Path:
     """The file of the running notebook: $RLCOURSE_NOTEBOOK, Jupyter's session name, VS Code's variable; else
     (nbconvert, plain IPython) the exercise notebook of the current folder, or of several the one whose answer
     cells this kernel ran."""
-    candidates = [os.environ.get("RLCOURSE_NOTEBOOK"), os.environ.get("JPY_SESSION_NAME"),
-                  _user_namespace().get("__vsc_ipynb_file__")]
+    candidates = [
+        os.environ.get("RLCOURSE_NOTEBOOK"),
+        os.environ.get("JPY_SESSION_NAME"),
+        _user_namespace().get("__vsc_ipynb_file__"),
+    ]
     for candidate in candidates:
         if candidate and candidate.endswith(".ipynb") and Path(candidate).is_file():
             return Path(candidate)
@@ -70,8 +74,10 @@ def locate_notebook(exercises: set[str]) -> Path:
     if len(best) == 1:
         return best[0]
     names = ", ".join(path.name for path in here) or "none"
-    raise NotebookError(f"cannot tell which notebook is running (exercise notebooks in {Path.cwd()}: {names}): "
-                        "set RLCOURSE_NOTEBOOK to its path, or run check() from the notebook's own folder")
+    raise NotebookError(
+        f"cannot tell which notebook is running (exercise notebooks in {Path.cwd()}: {names}): "
+        "set RLCOURSE_NOTEBOOK to its path, or run check() from the notebook's own folder"
+    )
 
 
 def unsaved_functions(functions: tuple[str, ...], saved_answers: list[dict]) -> list[str]:
@@ -113,10 +119,13 @@ def check(question: str, hidden: bool | None = None) -> None:
             stale = unsaved_functions(q.functions, answer_cells(nb, exercise.id))
             if stale:
                 verb = "differs" if len(stale) == 1 else "differ"
-                print(f"Note: {names_text(stale)} in the saved {path.name} {verb} from what you ran; "
-                      "save the notebook (Ctrl-S) and run check again to grade your latest code.")
-            result = grade_notebook(exercise.id, path, hidden=bool(hidden), questions=[question], course=course,
-                                    isolation="preferred")  # a preview: jailed where the machine allows
+                print(
+                    f"Note: {names_text(stale)} in the saved {path.name} {verb} from what you ran; "
+                    "save the notebook (Ctrl-S) and run check again to grade your latest code."
+                )
+            result = grade_notebook(
+                exercise.id, path, hidden=bool(hidden), questions=[question], course=course, isolation="preferred"
+            )  # a preview: jailed where the machine allows
         except (NotebookError, CourseError) as exc:
             print(f"Question {question}: cannot be graded — {exc}")
             return

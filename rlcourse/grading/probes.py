@@ -3,6 +3,7 @@
 They are library code (trusted), called by checks with ``student.run("rlcourse.grading.probes:NAME", ...)``
 and given the student's functions as ``wire.student_ref(name)``.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -22,10 +23,26 @@ def sample_actions(policy: Callable, q: np.ndarray, epsilon: float, n: int, seed
     return actions
 
 
-def sarsa_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable, sarsa_update: Callable,
-                obs: np.ndarray, reward: np.ndarray, terminated: np.ndarray, updates: np.ndarray,
-                follows: np.ndarray, seeds: np.ndarray, weights: np.ndarray, phi: np.ndarray, action: np.ndarray,
-                centers: np.ndarray, widths: np.ndarray, epsilon: float, alpha: float, gamma: float) -> list:
+def sarsa_steps(
+    rbf_features: Callable,
+    q_values: Callable,
+    epsilon_greedy: Callable,
+    sarsa_update: Callable,
+    obs: np.ndarray,
+    reward: np.ndarray,
+    terminated: np.ndarray,
+    updates: np.ndarray,
+    follows: np.ndarray,
+    seeds: np.ndarray,
+    weights: np.ndarray,
+    phi: np.ndarray,
+    action: np.ndarray,
+    centers: np.ndarray,
+    widths: np.ndarray,
+    epsilon: float,
+    alpha: float,
+    gamma: float,
+) -> list:
     """ex1's four functions at a batch of steps (row n of ``obs`` ... ``seeds`` is step n), their raw values
     ``[φ', Q, a', w' or None]`` per step: φ' = rbf_features(obs[n], centers, widths), Q = q_values(w, φ'),
     a' = epsilon_greedy(Q, ε, default_rng(seeds[n])) and, where ``updates[n]``,
@@ -47,8 +64,11 @@ def sarsa_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Call
         features = rbf_features(np.array(obs[n]), centers, widths)
         q = q_values(w, features)
         a = epsilon_greedy(q, epsilon, np.random.default_rng(int(seeds[n])))
-        updated = (sarsa_update(w, phi_n, a_n, float(reward[n]), features, a, bool(terminated[n]), alpha, gamma)
-                   if updates[n] else None)
+        updated = (
+            sarsa_update(w, phi_n, a_n, float(reward[n]), features, a, bool(terminated[n]), alpha, gamma)
+            if updates[n]
+            else None
+        )
         values.append([features, q, a, updated])
         w_after, features_before, action_before = (updated if updates[n] else w), features, a
     return values
@@ -82,6 +102,7 @@ def call_chain(calls: list, common: list = ()) -> list:
 # Only raw outputs of the student's functions leave these: the tabular limit, A-split and the loss's derivatives
 # are computed in the checker (rlcourse.grading.harness_ex2). torch must be in the exercise's `preload`.
 
+
 def state_value_gradient(q_gradient: Callable) -> Callable:
     """A linear-V gradient ``(w, x, reward, x_next, terminated, gamma)`` made from a linear-Q one.
 
@@ -92,8 +113,10 @@ def state_value_gradient(q_gradient: Callable) -> Callable:
         w = np.asarray(w, dtype=float)
         grad = np.asarray(q_gradient(w[None, :], x, 0, reward, x_next, 0, terminated, gamma), dtype=float)
         if grad.shape != (1, len(w)):
-            raise ValueError(f"with weights of shape (1, {len(w)}) the gradient must have shape (1, {len(w)}), "
-                             f"it has shape {grad.shape}")
+            raise ValueError(
+                f"with weights of shape (1, {len(w)}) the gradient must have shape (1, {len(w)}), "
+                f"it has shape {grad.shape}"
+            )
         return grad[0]
 
     return gradient_v
@@ -103,9 +126,11 @@ def _loss_value(loss) -> float:
     import torch
 
     if not isinstance(loss, torch.Tensor) or loss.numel() != 1:
-        raise TypeError(f"semi_gradient_loss must return a torch tensor with one element (a scalar loss), "
-                        f"it returned {type(loss).__name__}"
-                        + (f" of shape {tuple(loss.shape)}" if isinstance(loss, torch.Tensor) else ""))
+        raise TypeError(
+            f"semi_gradient_loss must return a torch tensor with one element (a scalar loss), "
+            f"it returned {type(loss).__name__}"
+            + (f" of shape {tuple(loss.shape)}" if isinstance(loss, torch.Tensor) else "")
+        )
     return float(loss.detach().reshape(()))
 
 
@@ -120,9 +145,18 @@ def _value_and_autograd(loss, w) -> tuple[float, np.ndarray]:
     return value, np.zeros(w.shape)
 
 
-def loss_gradients(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, action: int, reward: float,
-                   phi_next: np.ndarray, action_next: int, terminated: bool, gamma: float,
-                   points: list = ()) -> dict:
+def loss_gradients(
+    loss_fn: Callable,
+    weights: np.ndarray,
+    phi: np.ndarray,
+    action: int,
+    reward: float,
+    phi_next: np.ndarray,
+    action_next: int,
+    terminated: bool,
+    gamma: float,
+    points: list = (),
+) -> dict:
     """A torch TD loss ``loss_fn(q_sa, q_next, reward, gamma, terminated)`` on the linear model Q(s,a|w) = w_a · φ(s).
 
     Returns its raw outputs (float64 throughout), for the checker to judge:
@@ -137,19 +171,37 @@ def loss_gradients(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, acti
     from rlcourse.semi_gradient.gradients import linear_q_pair
 
     w = torch.tensor(np.asarray(weights, dtype=np.float64), requires_grad=True)
-    value, autograd = _value_and_autograd(loss_fn(*linear_q_pair(w, phi, action, phi_next, action_next), reward,
-                                                  gamma, terminated), w)
+    value, autograd = _value_and_autograd(
+        loss_fn(*linear_q_pair(w, phi, action, phi_next, action_next), reward, gamma, terminated), w
+    )
     at = []
     with torch.no_grad():
         for a, b in points:
-            at.append(_loss_value(loss_fn(torch.tensor(float(a), dtype=torch.float64),
-                                          torch.tensor(float(b), dtype=torch.float64), reward, gamma, terminated)))
+            at.append(
+                _loss_value(
+                    loss_fn(
+                        torch.tensor(float(a), dtype=torch.float64),
+                        torch.tensor(float(b), dtype=torch.float64),
+                        reward,
+                        gamma,
+                        terminated,
+                    )
+                )
+            )
     return {"value": value, "autograd": autograd, "at": np.array(at, dtype=float)}
 
 
-def batch_loss_gradient(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray, action: np.ndarray,
-                        reward: np.ndarray, phi_next: np.ndarray, action_next: np.ndarray,
-                        terminated: np.ndarray, gamma: float) -> dict:
+def batch_loss_gradient(
+    loss_fn: Callable,
+    weights: np.ndarray,
+    phi: np.ndarray,
+    action: np.ndarray,
+    reward: np.ndarray,
+    phi_next: np.ndarray,
+    action_next: np.ndarray,
+    terminated: np.ndarray,
+    gamma: float,
+) -> dict:
     """``loss_fn`` on a batch of N transitions of the linear model, as in DQN: q_sa, q_next, reward of shape
     (N,) float64 tensors, terminated a (N,) bool tensor. Returns the loss ``value`` and ``autograd`` ∂loss/∂w."""
     import torch
@@ -157,9 +209,12 @@ def batch_loss_gradient(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray,
     from rlcourse.semi_gradient.gradients import linear_q_pair
 
     w = torch.tensor(np.asarray(weights, dtype=np.float64), requires_grad=True)
-    loss = loss_fn(*linear_q_pair(w, phi, action, phi_next, action_next),
-                   torch.as_tensor(np.asarray(reward, dtype=np.float64)), gamma,
-                   torch.as_tensor(np.asarray(terminated, dtype=bool)))
+    loss = loss_fn(
+        *linear_q_pair(w, phi, action, phi_next, action_next),
+        torch.as_tensor(np.asarray(reward, dtype=np.float64)),
+        gamma,
+        torch.as_tensor(np.asarray(terminated, dtype=bool)),
+    )
     value, autograd = _value_and_autograd(loss, w)
     return {"value": value, "autograd": autograd}
 
@@ -167,15 +222,22 @@ def batch_loss_gradient(loss_fn: Callable, weights: np.ndarray, phi: np.ndarray,
 # ---------------------------------------------------------------- ex5: the no-free-lunch average
 # Needs rlcourse.no_free_lunch.nfl in the exercise's `preload`.
 
+
 def nfl_learners() -> dict[str, Callable]:
     """The library learners (:mod:`rlcourse.no_free_lunch.nfl`) that ex5's checks hand to a student's ``nfl_average``, by name."""
     from rlcourse.no_free_lunch import nfl
 
-    return {"constant 0": nfl.constant_learner(0), "constant 1": nfl.constant_learner(1),
-            "majority": nfl.majority_learner, "nearest neighbour": nfl.nearest_neighbour_learner,
-            "contrarian": nfl.contrarian_learner, "mlp": nfl.mlp_learner(hidden=4, steps=100),
-            # 2 is no label: their averages are 1/2 x the share of inputs they answer, not the theorem's 1/2
-            "abstaining": nfl.abstaining_learner, "never right": nfl.constant_learner(2)}
+    return {
+        "constant 0": nfl.constant_learner(0),
+        "constant 1": nfl.constant_learner(1),
+        "majority": nfl.majority_learner,
+        "nearest neighbour": nfl.nearest_neighbour_learner,
+        "contrarian": nfl.contrarian_learner,
+        "mlp": nfl.mlp_learner(hidden=4, steps=100),
+        # 2 is no label: their averages are 1/2 x the share of inputs they answer, not the theorem's 1/2
+        "abstaining": nfl.abstaining_learner,
+        "never right": nfl.constant_learner(2),
+    }
 
 
 def plain_nfl_learner(name: str) -> Callable:
@@ -243,8 +305,9 @@ def _q_network(weights: list, obs_dim: int, n_actions: int, reuse: str | None = 
     return net
 
 
-def dqn_loss_probe(loss_fn: Callable, online_weights: list, target_weights: list, batch: dict, gamma: float,
-                   shared: bool = False) -> dict:
+def dqn_loss_probe(
+    loss_fn: Callable, online_weights: list, target_weights: list, batch: dict, gamma: float, shared: bool = False
+) -> dict:
     """``loss_fn(q_net, target_net, batch, gamma)`` on two small Q-networks with the given weights, then
     ``loss.backward()``.
 
@@ -284,9 +347,13 @@ def dqn_loss_probe(loss_fn: Callable, online_weights: list, target_weights: list
 
     online = grads(q_net.parameters())
     target = grads(target_net.parameters()) if not shared else [np.zeros_like(g) for g in online]
-    return {"value": value, "online_grads": online, "target_grads": target,
-            "forward_inputs": [np.asarray(x.detach(), dtype=np.float64) for x, _ in outputs],
-            "output_grads": grads(o for _, o in outputs)}
+    return {
+        "value": value,
+        "online_grads": online,
+        "target_grads": target,
+        "forward_inputs": [np.asarray(x.detach(), dtype=np.float64) for x, _ in outputs],
+        "output_grads": grads(o for _, o in outputs),
+    }
 
 
 def call_each(fn: Callable, calls: list, method: str | None = None) -> list:
@@ -296,8 +363,7 @@ def call_each(fn: Callable, calls: list, method: str | None = None) -> list:
     return [target(*args) for args in calls]
 
 
-def dqn_loss_gradient(loss_fn: Callable, online_weights: list, target_weights: list, batch: dict,
-                      gamma: float) -> dict:
+def dqn_loss_gradient(loss_fn: Callable, online_weights: list, target_weights: list, batch: dict, gamma: float) -> dict:
     """One training step's ``loss_fn(q_net, target_net, batch, gamma)`` and ``loss.backward()``, on Q-networks
     with the given weights and the target frozen (``requires_grad=False``) as the training loop has them.
 
@@ -313,8 +379,10 @@ def dqn_loss_gradient(loss_fn: Callable, online_weights: list, target_weights: l
     value = _loss_value(loss)
     if loss.requires_grad:
         loss.reshape(()).backward()
-    return {"value": value, "grads": [np.zeros(p.shape, np.float32) if p.grad is None else p.grad.numpy()
-                                      for p in q_net.parameters()]}
+    return {
+        "value": value,
+        "grads": [np.zeros(p.shape, np.float32) if p.grad is None else p.grad.numpy() for p in q_net.parameters()],
+    }
 
 
 def call_with_tensors(fn: Callable, *args, **kwargs):
@@ -333,8 +401,10 @@ def call_with_tensors(fn: Callable, *args, **kwargs):
 # ---------------------------------------------------------------- ex3: TD(λ) with eligibility traces
 # Plain numpy: needs nothing in the exercise's `preload` beyond numpy.
 
-def td_lambda_call(update_fn: Callable, params: list, traces: list, grads: list, delta: float, alpha: float,
-                   gamma: float, lam: float) -> dict:
+
+def td_lambda_call(
+    update_fn: Callable, params: list, traces: list, grads: list, delta: float, alpha: float, gamma: float, lam: float
+) -> dict:
     """One call ``update_fn(params, traces, grads, delta, alpha, gamma, lam)``; returns its raw ``result`` and
     the three input lists as they are after the call (``params``, ``traces``, ``grads``), so that the checker
     can see an update made in place (the wire sends copies: only here are the caller's arrays the student's)."""

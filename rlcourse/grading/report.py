@@ -1,4 +1,5 @@
 """What a student reads: one line per question in the style of Berkeley CS188's autograder."""
+
 from __future__ import annotations
 
 import textwrap
@@ -13,8 +14,9 @@ from rlcourse.grading.engine import ExerciseResult, Progress, QuestionResult
 def printable(text: str) -> str:
     """``text`` with control and format characters other than line breaks and tabs (which could drive a
     terminal or hide text) shown as spaces."""
-    return "".join(" " if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") and ch not in "\n\t" else ch
-                   for ch in text)
+    return "".join(
+        " " if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") and ch not in "\n\t" else ch for ch in text
+    )
 
 
 def one_line(text: str) -> str:
@@ -64,8 +66,9 @@ def progress_lines(exercise: str, stream: TextIO) -> Iterator[Progress]:
 
     def on_terminal(q: QuestionResult, done: int, total: int) -> None:
         if not bars:
-            bars.append(tqdm(total=total, desc=f"checking {exercise}", unit="question", file=stream, leave=False,
-                             mininterval=0))
+            bars.append(
+                tqdm(total=total, desc=f"checking {exercise}", unit="question", file=stream, leave=False, mininterval=0)
+            )
         bars[0].set_postfix_str(f"{q.id} {_points(q)}", refresh=False)
         bars[0].update(1)
 

@@ -3,6 +3,7 @@
 ``StudentProcess`` is used by the checks as ``student.rbf_features(states, centers, widths)``: the call
 runs in the student's process and the value comes back as plain data (see :mod:`wire`).
 """
+
 from __future__ import annotations
 
 import os
@@ -51,13 +52,13 @@ class StudentError(Exception):
 
 
 ANSWER_LIMIT = 64 * 2**20  # bytes of one answer; more is a verdict, not a memory blow-up of the checker
-STDOUT_KEEP = 4000         # characters of what the student's code printed that the checker keeps
+STDOUT_KEEP = 4000  # characters of what the student's code printed that the checker keeps
 
 
 @dataclass
 class Limits:
     seconds: float = 30.0
-    call_seconds: float | None = None      # one call (a request's answer), e.g. to stop an endless loop early
+    call_seconds: float | None = None  # one call (a request's answer), e.g. to stop an endless loop early
     memory_mb: int = 3072
     scratch_mb: int = 64
     processes: int = 64
@@ -65,9 +66,9 @@ class Limits:
 
 @dataclass
 class LoadRequest:
-    cells: list[dict]                      # [{"name": grade_id, "source": code}] written by the student
+    cells: list[dict]  # [{"name": grade_id, "source": code}] written by the student
     trusted_cells: list[dict] = field(default_factory=list)  # the exercise's own set-up cells
-    preload: list[str] = field(default_factory=list)         # modules imported before the cells run
+    preload: list[str] = field(default_factory=list)  # modules imported before the cells run
 
 
 PIPE_BYTES = 1 << 20  # a request or answer of a few hundred KB (network weights, a batch) goes in one write
@@ -86,11 +87,23 @@ def wide_pipe() -> tuple[int, int]:
 
 def worker_env(home: str, library: str) -> dict[str, str]:
     """The whole environment of a student process: nothing of the grader's own (tokens, paths) goes in."""
-    keep = {k: os.environ[k] for k in ("PATH", "LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
-            if k in os.environ}
-    return {**keep, "HOME": home, "TMPDIR": home, "PYTHONPATH": library, "MPLBACKEND": "Agg",
-            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
-            "PYTHONDONTWRITEBYTECODE": "1", "PYTHONHASHSEED": "0", "PYTHONNOUSERSITE": "1"}
+    keep = {
+        k: os.environ[k] for k in ("PATH", "LANG", "LC_ALL", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE") if k in os.environ
+    }
+    return {
+        **keep,
+        "HOME": home,
+        "TMPDIR": home,
+        "PYTHONPATH": library,
+        "MPLBACKEND": "Agg",
+        "OMP_NUM_THREADS": "1",
+        "MKL_NUM_THREADS": "1",
+        "OPENBLAS_NUM_THREADS": "1",
+        "NUMBA_NUM_THREADS": "1",
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "PYTHONHASHSEED": "0",
+        "PYTHONNOUSERSITE": "1",
+    }
 
 
 def _start(limits: Limits, scratch: str, preload: list[str], library: str, isolate: bool, answer_fd: int):
@@ -107,16 +120,22 @@ def _start(limits: Limits, scratch: str, preload: list[str], library: str, isola
                 raise
             # no fork server (it could not start or died mid-request): a fresh interpreter instead
     cmd = [sys.executable, "-m", "rlcourse.grading.worker", str(answer_fd), str(limits.memory_mb), str(cpu_seconds)]
-    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            pass_fds=(answer_fd,), cwd=scratch, env=worker_env(scratch, library),
-                            start_new_session=True)
+    return subprocess.Popen(
+        cmd,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        pass_fds=(answer_fd,),
+        cwd=scratch,
+        env=worker_env(scratch, library),
+        start_new_session=True,
+    )
 
 
 class StudentProcess:
     """One process running one submission's code for one question, jailed unless ``isolate`` is False."""
 
-    def __init__(self, limits: Limits, preload: list[str] | None = None, *, library: str,
-                 isolate: bool = True) -> None:
+    def __init__(self, limits: Limits, preload: list[str] | None = None, *, library: str, isolate: bool = True) -> None:
         self.limits = limits
         self.scratch = tempfile.mkdtemp(prefix="rlcourse-grade-")
         self.cell_errors: dict[str, str] = {}
@@ -143,8 +162,11 @@ class StudentProcess:
             raise self._death()
         is_call = message.get("op") != "load"
         self._sent_at = time.monotonic() if is_call else None
-        self._wait_until = min(self.deadline, time.monotonic() + self.limits.call_seconds) \
-            if is_call and self.limits.call_seconds is not None else self.deadline
+        self._wait_until = (
+            min(self.deadline, time.monotonic() + self.limits.call_seconds)
+            if is_call and self.limits.call_seconds is not None
+            else self.deadline
+        )
         try:
             self.proc.stdin.write(wire.dumps(message))
             self.proc.stdin.flush()
@@ -178,12 +200,16 @@ class StudentProcess:
         ok, stdout = answer["ok"], answer["stdout"] if "stdout" in answer else ""
         self.stdout = stdout[:STDOUT_KEEP] + (" [...]" if len(stdout) > STDOUT_KEEP else "")
         if not ok:
-            kind, message, trace = (f if type(f) is str else repr(f) for f in
-                                    (answer.get(k, "") for k in ("kind", "message", "traceback")))
+            kind, message, trace = (
+                f if type(f) is str else repr(f) for f in (answer.get(k, "") for k in ("kind", "message", "traceback"))
+            )
             if kind == "isolation" and self._may_have_run_student_code():
                 self.kill()  # a jail failure is said only by a child that never was jailed: this one was
-                raise StudentError("died", "the process running your code sent a message only the grader sends "
-                                           "(that its jail failed); it was stopped")
+                raise StudentError(
+                    "died",
+                    "the process running your code sent a message only the grader sends "
+                    "(that its jail failed); it was stopped",
+                )
             raise StudentError(kind if kind in STUDENT_KINDS else "error", message, trace)
         return answer
 
@@ -198,11 +224,16 @@ class StudentProcess:
                 self._timed_out = True
                 self.kill()
                 if self._wait_until < self.deadline:
-                    raise StudentError("timeout", f"one call of your code gave no answer within "
-                                                  f"{self.limits.call_seconds:g} s (an endless loop, or far too "
-                                                  "slow: the reference answers in a fraction of that)")
-                raise StudentError("timeout", f"no answer within the time limit of {self.limits.seconds:g} s "
-                                              "(an endless loop, or far too slow)")
+                    raise StudentError(
+                        "timeout",
+                        f"one call of your code gave no answer within "
+                        f"{self.limits.call_seconds:g} s (an endless loop, or far too "
+                        "slow: the reference answers in a fraction of that)",
+                    )
+                raise StudentError(
+                    "timeout",
+                    f"no answer within the time limit of {self.limits.seconds:g} s (an endless loop, or far too slow)",
+                )
             ready, _, _ = select.select([self._read_fd], [], [], remaining)
             if not ready:
                 continue
@@ -220,13 +251,18 @@ class StudentProcess:
             self.kill()
             code = self.proc.returncode
         if code == -signal.SIGKILL and not self._timed_out:
-            return StudentError("memory", "the process running your code was killed, most likely for using "
-                                          f"more than {self.limits.memory_mb} MB of memory")
+            return StudentError(
+                "memory",
+                "the process running your code was killed, most likely for using "
+                f"more than {self.limits.memory_mb} MB of memory",
+            )
         if code == -signal.SIGXCPU:
             return StudentError("timeout", "your code used more CPU time than allowed")
         how = f"signal {-code}" if code is not None and code < 0 else f"exit status {code}"
-        return StudentError("died", f"the process running your code stopped ({how}); do not call os._exit, "
-                                    "os.kill or exit the interpreter")
+        return StudentError(
+            "died",
+            f"the process running your code stopped ({how}); do not call os._exit, os.kill or exit the interpreter",
+        )
 
     # -- what the checks use
 
@@ -235,8 +271,9 @@ class StudentProcess:
         return self.deadline - time.monotonic()
 
     def load(self, request: LoadRequest) -> None:
-        answer = self._send({"op": "load", "cells": request.cells, "trusted_cells": request.trusted_cells,
-                             "preload": request.preload})
+        answer = self._send(
+            {"op": "load", "cells": request.cells, "trusted_cells": request.trusted_cells, "preload": request.preload}
+        )
         errors = answer.get("cell_errors")
         self.cell_errors = {str(k): str(v) for k, v in errors.items()} if type(errors) is dict else {}
 

@@ -9,6 +9,7 @@ A message is one binary frame: ``MAGIC``, the payload's length, then a JSON head
 bytes are a reference ``{"__buf__": i}`` to a raw buffer that follows it (no base64: a 100 x 198 batch of
 boards costs a copy, not an encoding). The reader refuses a frame larger than its limit before reading it.
 """
+
 from __future__ import annotations
 
 import json
@@ -162,9 +163,10 @@ def dumps(message: dict) -> bytes:
 
 def frame_length(head: bytes, limit: int) -> int:
     """The payload length announced by a frame's first :data:`HEAD` bytes; refuses bad or oversized frames."""
-    if head[:len(MAGIC)] != MAGIC:
-        raise WireError("a message that is not a frame of the grading protocol (was something else written "
-                        "to the grader's pipe?)")
+    if head[: len(MAGIC)] != MAGIC:
+        raise WireError(
+            "a message that is not a frame of the grading protocol (was something else written to the grader's pipe?)"
+        )
     (length,) = _LENGTH.unpack_from(head, len(MAGIC))
     if length > limit:
         raise WireError(f"a message of {length / 2**20:.0f} MB (the limit is {limit / 2**20:.0f} MB)")
@@ -177,13 +179,15 @@ def loads_payload(payload: bytes) -> dict:
     try:
         (size,) = _LENGTH.unpack_from(view, 0)
         if size > HEADER_LIMIT:  # parsed, JSON grows ~15x: large data comes as arrays, in raw buffers
-            raise ValueError(f"a header of {size / 2**20:.0f} MB (at most {HEADER_LIMIT / 2**20:.0f} MB of "
-                             "numbers, strings and lists: return large data as a numpy array)")
-        header, offset = bytes(view[8:8 + size]), 8 + size
+            raise ValueError(
+                f"a header of {size / 2**20:.0f} MB (at most {HEADER_LIMIT / 2**20:.0f} MB of "
+                "numbers, strings and lists: return large data as a numpy array)"
+            )
+        header, offset = bytes(view[8 : 8 + size]), 8 + size
         buffers = []
         while offset < len(view):
             (n,) = _LENGTH.unpack_from(view, offset)
-            buffers.append(view[offset + 8:offset + 8 + n])
+            buffers.append(view[offset + 8 : offset + 8 + n])
             offset += 8 + n
         if offset != len(view):
             raise ValueError("the buffers overrun the frame")
@@ -206,7 +210,7 @@ def loads_payload(payload: bytes) -> dict:
 
 def loads(frame: bytes) -> dict:
     """The message of one whole frame (as :func:`dumps` makes it)."""
-    return loads_payload(frame[HEAD:HEAD + frame_length(frame[:HEAD], len(frame))])
+    return loads_payload(frame[HEAD : HEAD + frame_length(frame[:HEAD], len(frame))])
 
 
 def is_number(x: Any) -> bool:

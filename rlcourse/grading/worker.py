@@ -6,6 +6,7 @@ defends anything: the worker runs inside the jail (:mod:`rlcourse.grading.jail`)
 (the library it imports is the student library) and no way to the grader, so the student's code may do
 whatever it likes to this process.
 """
+
 from __future__ import annotations
 
 import builtins
@@ -56,14 +57,19 @@ class _TruncatingWriter(io.TextIOBase):
 
 # ---------------------------------------------------------------- limits
 
+
 def _limit_resources(memory_mb: int, cpu_seconds: int) -> None:
     """The limits of an unjailed worker (the jail sets its own, tighter ones, before this runs)."""
     import resource
     import signal
 
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # an over-large file write fails instead of killing us
-    limits = {resource.RLIMIT_AS: memory_mb * 2**20, resource.RLIMIT_CPU: cpu_seconds,
-              resource.RLIMIT_FSIZE: 64 * 2**20, resource.RLIMIT_CORE: 0}
+    limits = {
+        resource.RLIMIT_AS: memory_mb * 2**20,
+        resource.RLIMIT_CPU: cpu_seconds,
+        resource.RLIMIT_FSIZE: 64 * 2**20,
+        resource.RLIMIT_CORE: 0,
+    }
     for which, value in limits.items():
         soft, hard = resource.getrlimit(which)
         value = value if hard == resource.RLIM_INFINITY else min(value, hard)
@@ -71,6 +77,7 @@ def _limit_resources(memory_mb: int, cpu_seconds: int) -> None:
 
 
 # ---------------------------------------------------------------- student code
+
 
 def strip_magics(source: str) -> str:
     """IPython magics and shell escapes are not Python: comment them out."""
@@ -114,8 +121,13 @@ class Worker:
         except (TypeError, ValueError) as exc:
             data = wire.dumps({"ok": False, "kind": "wire", "message": f"could not send the answer: {exc}"})
         if len(data) > ANSWER_LIMIT:
-            data = wire.dumps({"ok": False, "kind": "wire",
-                               "message": f"returned a value of {len(data) / 2**20:.0f} MB, too large to check"})
+            data = wire.dumps(
+                {
+                    "ok": False,
+                    "kind": "wire",
+                    "message": f"returned a value of {len(data) / 2**20:.0f} MB, too large to check",
+                }
+            )
         self.out.write(data)
 
     # -- requests
@@ -156,8 +168,15 @@ class Worker:
         answers: dict[bytes, Any] = {}
 
         def call_checker(*args: Any, **kwargs: Any) -> Any:
-            frame = wire.dumps({"ok": True, "callback": key, "args": wire.to_plain(list(args)),
-                                "kwargs": wire.to_plain(kwargs), "stdout": ""})
+            frame = wire.dumps(
+                {
+                    "ok": True,
+                    "callback": key,
+                    "args": wire.to_plain(list(args)),
+                    "kwargs": wire.to_plain(kwargs),
+                    "stdout": "",
+                }
+            )
             if pure and frame in answers:
                 return wire.from_plain(answers[frame])
             self.out.write(frame)
@@ -195,8 +214,11 @@ class Worker:
         kwargs = wire.from_plain(request.get("kwargs", {"__dict__": {}}), self._token)
         before = [copy.deepcopy(a) if isinstance(a, np.ndarray) else None for a in args]
         value = fn(*args, **kwargs)
-        mutated = [i for i, (a, b) in enumerate(zip(args, before))
-                   if b is not None and not (a.shape == b.shape and np.array_equal(a, b, equal_nan=True))]
+        mutated = [
+            i
+            for i, (a, b) in enumerate(zip(args, before))
+            if b is not None and not (a.shape == b.shape and np.array_equal(a, b, equal_nan=True))
+        ]
         if request.get("keep"):  # the value stays here; the checker gets a handle to call its methods
             self.objects[len(self.objects)] = value
             return {"ok": True, "value": None, "object": len(self.objects) - 1, "mutated": mutated}
@@ -221,17 +243,32 @@ class Worker:
             except wire.WireError as exc:
                 answer = {"ok": False, "kind": "wire", "message": f"returned {exc}"}
             except NotImplementedError as exc:
-                answer = {"ok": False, "kind": "not_implemented", "message": str(exc) or "not implemented yet",
-                          "traceback": student_traceback(exc)}
+                answer = {
+                    "ok": False,
+                    "kind": "not_implemented",
+                    "message": str(exc) or "not implemented yet",
+                    "traceback": student_traceback(exc),
+                }
             except MemoryError as exc:
-                answer = {"ok": False, "kind": "memory", "message": exception_line(exc) or "MemoryError",
-                          "traceback": student_traceback(exc)}
+                answer = {
+                    "ok": False,
+                    "kind": "memory",
+                    "message": exception_line(exc) or "MemoryError",
+                    "traceback": student_traceback(exc),
+                }
             except SystemExit as exc:
-                answer = {"ok": False, "kind": "exit",
-                          "message": f"your code called sys.exit({exc.code!r}); return a value instead"}
+                answer = {
+                    "ok": False,
+                    "kind": "exit",
+                    "message": f"your code called sys.exit({exc.code!r}); return a value instead",
+                }
             except BaseException as exc:
-                answer = {"ok": False, "kind": "error", "message": exception_line(exc),
-                          "traceback": student_traceback(exc)}
+                answer = {
+                    "ok": False,
+                    "kind": "error",
+                    "message": exception_line(exc),
+                    "traceback": student_traceback(exc),
+                }
             self.reply(answer)
 
 

@@ -2,6 +2,7 @@
 18-feature coding on the task where the bias is right ("climb") and where it is wrong ("detour"), and the time
 of ex5's learning check. The full run also times lecture 06 with nbclient.
 """
+
 from __future__ import annotations
 
 import time
@@ -23,20 +24,45 @@ def _example1_figures(quick: bool) -> list[Figure]:
     figures = []
     for task in ss.TASKS:
         for coding in (onehot, feat):
-            figures.append(Figure(f"example 1 '{task}': episodes to learn, {coding}", mean[task][coding],
-                                  "episodes", "", reference))
+            figures.append(
+                Figure(
+                    f"example 1 '{task}': episodes to learn, {coding}", mean[task][coding], "episodes", "", reference
+                )
+            )
     if not quick:
-        figures.append(Figure("example 1 'climb' (bias right): 18 features / one-hot episodes",
-                              mean["climb"][feat] / mean["climb"][onehot], "", "< 1", "",
-                              mean["climb"][feat] < mean["climb"][onehot]))
-        figures.append(Figure("example 1 'detour' (bias wrong): 18 features / one-hot episodes",
-                              mean["detour"][feat] / mean["detour"][onehot], "", "≥ 1", "",
-                              mean["detour"][feat] >= mean["detour"][onehot]))
+        figures.append(
+            Figure(
+                "example 1 'climb' (bias right): 18 features / one-hot episodes",
+                mean["climb"][feat] / mean["climb"][onehot],
+                "",
+                "< 1",
+                "",
+                mean["climb"][feat] < mean["climb"][onehot],
+            )
+        )
+        figures.append(
+            Figure(
+                "example 1 'detour' (bias wrong): 18 features / one-hot episodes",
+                mean["detour"][feat] / mean["detour"][onehot],
+                "",
+                "≥ 1",
+                "",
+                mean["detour"][feat] >= mean["detour"][onehot],
+            )
+        )
         start = time.perf_counter()
         check = ss.example1_learning_check(ss.example1_features)
         seconds = time.perf_counter() - start
-        figures.append(Figure(f"example1_learning_check(example1_features) passed={check['passed']}: time",
-                              seconds, "s", "≤ 5", "q7 budget", seconds <= 5 and check["passed"]))
+        figures.append(
+            Figure(
+                f"example1_learning_check(example1_features) passed={check['passed']}: time",
+                seconds,
+                "s",
+                "≤ 5",
+                "q7 budget",
+                seconds <= 5 and check["passed"],
+            )
+        )
     return figures
 
 

@@ -1,4 +1,5 @@
 """Figures of lecture part 6's example 1, the 16-state board; each returns a Figure."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -27,15 +28,23 @@ def plot_board(task: str = "climb", values: np.ndarray | None = None) -> Figure:
         row, col = divmod(s, ss.N_COLS)
         cx, cy = col + 0.5 * (row % 2), row * np.sqrt(3) / 2
         shade = 0.15 + 0.6 * (values[s] - low) / (high - low if high > low else 1.0)
-        ax.add_patch(RegularPolygon((cx, cy), 6, radius=0.57, facecolor=colors(shade),
-                                    edgecolor="tab:orange" if s in starts else "w", lw=3 if s in starts else 1))
+        ax.add_patch(
+            RegularPolygon(
+                (cx, cy),
+                6,
+                radius=0.57,
+                facecolor=colors(shade),
+                edgecolor="tab:orange" if s in starts else "w",
+                lw=3 if s in starts else 1,
+            )
+        )
         ax.text(cx, cy, str(s), ha="center", va="center", fontsize=10)
         for direction in ss.DIRECTIONS:  # a wall: the shared edge of two neighbours that do not connect
             t = ss.neighbour(row, col, direction, "climb")
             if t is not None and t != ss.GOAL and next_state[s, ss.DIRECTIONS.index(direction)] < 0:
                 tx, ty = t % ss.N_COLS + 0.5 * ((t // ss.N_COLS) % 2), (t // ss.N_COLS) * np.sqrt(3) / 2
                 mx, my, nx, ny = (cx + tx) / 2, (cy + ty) / 2, -(ty - cy), tx - cx
-                half = 0.5 / np.sqrt(3) / np.hypot(nx, ny)   # half the edge length, R/2
+                half = 0.5 / np.sqrt(3) / np.hypot(nx, ny)  # half the edge length, R/2
                 ax.plot([mx - half * nx, mx + half * nx], [my - half * ny, my + half * ny], color="k", lw=4)
         if row == ss.N_ROWS - 1 and next_state[s].max() == ss.GOAL:  # the goal edge above
             ax.plot([cx - 0.5, cx + 0.5], [cy + 0.6, cy + 0.6], color="tab:green", lw=6)
@@ -44,8 +53,10 @@ def plot_board(task: str = "climb", values: np.ndarray | None = None) -> Figure:
     ax.set_xlim(-0.8, ss.N_COLS + 0.3)
     ax.set_ylim(-0.8, top + 0.4)
     ax.set_aspect("equal")
-    ax.set_yticks([r * np.sqrt(3) / 2 for r in range(ss.N_ROWS)],
-                  [f"z = {ss.state_z(ss.N_COLS * r):+.2f}" for r in range(ss.N_ROWS)])
+    ax.set_yticks(
+        [r * np.sqrt(3) / 2 for r in range(ss.N_ROWS)],
+        [f"z = {ss.state_z(ss.N_COLS * r):+.2f}" for r in range(ss.N_ROWS)],
+    )
     ax.set_xticks([])
     ax.set_title(f'task "{task}" (orange: start cells, black: wall)')
     return fig

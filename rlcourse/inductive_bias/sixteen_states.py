@@ -32,6 +32,7 @@ step gives 0. An action that would leave the board or cross a wall is not availa
 The one-hot coding learns both by trial and error; the 18-feature coding learns the first in a
 few episodes and the second more slowly than one-hot (see :func:`run_example1`).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -45,13 +46,13 @@ from tqdm.auto import tqdm
 from rlcourse.policies import epsilon_greedy
 
 N_ROWS, N_COLS = 4, 4
-N_STATES = N_ROWS * N_COLS        # 16 board states; state = N_COLS·row + column, row 0 at the bottom
-GOAL = N_STATES                   # the 17th, terminal state
+N_STATES = N_ROWS * N_COLS  # 16 board states; state = N_COLS·row + column, row 0 at the bottom
+GOAL = N_STATES  # the 17th, terminal state
 N_ACTIONS = 6
-DIRECTIONS = ("E", "NE", "NW", "W", "SW", "SE")   # a ring: neighbouring directions are similar
+DIRECTIONS = ("E", "NE", "NW", "W", "SW", "SE")  # a ring: neighbouring directions are similar
 TASKS = ("climb", "detour")
-DETOUR_WALL_COL = 2               # "detour": the wall runs between columns 1 and 2, rows 1-3
-MAX_EPISODE_STEPS = 30            # the registered TimeLimit
+DETOUR_WALL_COL = 2  # "detour": the wall runs between columns 1 and 2, rows 1-3
+MAX_EPISODE_STEPS = 30  # the registered TimeLimit
 
 FeatureFn = Callable[[int, float], np.ndarray]
 
@@ -67,14 +68,17 @@ def neighbour(row: int, col: int, direction: str, task: str) -> int | None:
     """Board state one hexagonal step away; GOAL for a step onto the goal edge; None if blocked."""
     odd = row % 2  # odd rows are shifted half a cell to the right
     d_row, d_col = {
-        "E": (0, 1), "W": (0, -1),
-        "NE": (1, odd), "NW": (1, odd - 1),
-        "SE": (-1, odd), "SW": (-1, odd - 1),
+        "E": (0, 1),
+        "W": (0, -1),
+        "NE": (1, odd),
+        "NW": (1, odd - 1),
+        "SE": (-1, odd),
+        "SW": (-1, odd - 1),
     }[direction]
     new_row, new_col = row + d_row, col + d_col
     if task == "detour":
         crosses = (col < DETOUR_WALL_COL) != (new_col < DETOUR_WALL_COL)
-        if crosses and min(row, new_row) >= 1:   # the wall hangs from the top down to row 1
+        if crosses and min(row, new_row) >= 1:  # the wall hangs from the top down to row 1
             return None
         if new_row == N_ROWS and new_col < DETOUR_WALL_COL:  # the goal edge is right of the wall
             return None
@@ -207,7 +211,7 @@ def onehot_features(state: int, z: float) -> np.ndarray:
 def example1_features(state: int, z: float) -> np.ndarray:
     """The lecture's 18-dimensional coding X = (x_1, …, x_18) of a board state.
 
-        x_1 … x_16 = one-hot of the state,   x_17 = 0.5·(z + 1),   x_18 = 0.1
+    x_1 … x_16 = one-hot of the state,   x_17 = 0.5·(z + 1),   x_18 = 0.1
     """
     state = int(state)
     if not 0 <= state < N_STATES:
@@ -241,12 +245,12 @@ def feature_table(features: FeatureFn) -> np.ndarray:
 class QLearningConfig:
     """Hyper-parameters of linear Q-learning on example 1 (the same for every coding and task)."""
 
-    alpha: float = 0.5        # learning rate η
-    gamma: float = 0.9        # discount factor
-    epsilon: float = 0.1      # ε-greedy exploration among the available actions
+    alpha: float = 0.5  # learning rate η
+    gamma: float = 0.9  # discount factor
+    epsilon: float = 0.1  # ε-greedy exploration among the available actions
     n_episodes: int = 60
     max_steps: int = MAX_EPISODE_STEPS  # an episode that has not reached the goal by then is cut
-    slack: int = 2            # 'learned': greedy walks need at most shortest path + slack steps
+    slack: int = 2  # 'learned': greedy walks need at most shortest path + slack steps
 
 
 def distance_to_goal(task: str = "climb") -> np.ndarray:
@@ -278,7 +282,7 @@ def greedy_path_lengths(weights: np.ndarray, features: np.ndarray, task: str) ->
     gets a huge length.
     """
     next_state = _transition_tables(task)
-    q = np.where(next_state >= 0, features[:N_STATES] @ weights.T, -np.inf)   # (16, 6)
+    q = np.where(next_state >= 0, features[:N_STATES] @ weights.T, -np.inf)  # (16, 6)
     greedy = q == q.max(axis=1, keepdims=True)
     never = np.iinfo(np.int64).max // 2
     length = np.full(N_STATES + 1, never, dtype=np.int64)
@@ -309,7 +313,7 @@ def q_learning_update(
 ) -> float:
     """One linear Q-learning step in place: w_a ← w_a + η δ X(s); returns δ.
 
-        δ = r + γ max_{a' available in s'} w_a'·X(s') − w_a·X(s)     (δ = r − w_a·X(s) if s' is terminal)
+    δ = r + γ max_{a' available in s'} w_a'·X(s') − w_a·X(s)     (δ = r − w_a·X(s) if s' is terminal)
     """
     target = reward
     if not terminated:  # the goal is terminal: nothing to bootstrap from
@@ -357,8 +361,17 @@ def linear_q_learning(
         while not done:
             action = epsilon_greedy(weights @ table[state], config.epsilon, rng, info["action_mask"])
             next_state, reward, terminated, truncated, info = env.step(action)
-            q_learning_update(weights, table[state], action, reward, table[next_state], info["action_mask"],
-                              terminated, config.alpha, config.gamma)
+            q_learning_update(
+                weights,
+                table[state],
+                action,
+                reward,
+                table[next_state],
+                info["action_mask"],
+                terminated,
+                config.alpha,
+                config.gamma,
+            )
             state, done = next_state, terminated or truncated
             steps[episode] += 1
         learned[episode] = np.all(greedy_path_lengths(weights, table, task)[starts] <= allowed)
@@ -418,8 +431,10 @@ def example1_learning_check(features_fn: FeatureFn | np.ndarray, seeds: Sequence
         ``passed`` and the ``seeds``.
     """
     results = run_example1({"features": features_fn, "one-hot": onehot_features}, TASKS, seeds)
-    mean = {task: {coding: float(np.mean(r["episodes_to_learn"])) for coding, r in res.items()}
-            for task, res in results.items()}
+    mean = {
+        task: {coding: float(np.mean(r["episodes_to_learn"])) for coding, r in res.items()}
+        for task, res in results.items()
+    }
     faster_right = mean["climb"]["features"] < mean["climb"]["one-hot"]
     faster_wrong = mean["detour"]["features"] < mean["detour"]["one-hot"]
     return {
@@ -457,24 +472,34 @@ def answer_five_questions(task: str = "climb") -> dict[str, dict]:
     pairs = [(s, int(t)) for s in range(N_STATES) for t in next_state[s] if 0 <= t < N_STATES and s < t]
     shared = np.mean([np.any(optimal[s] & optimal[t]) for s, t in pairs])
     enter_goal = next_state == GOAL
-    winning = np.flatnonzero(enter_goal.any(axis=0))                   # actions that enter the goal
+    winning = np.flatnonzero(enter_goal.any(axis=0))  # actions that enter the goal
     good_elsewhere = np.mean(optimal[:, winning].any(axis=1))
     rewarding_states = int(np.sum(enter_goal.any(axis=1)))
     several = [np.flatnonzero(o) for o in optimal if o.sum() > 1]
     adjacent = [((a[1] - a[0]) % N_ACTIONS) in (1, N_ACTIONS - 1) for a in several]
     ring_neighbours = np.mean(adjacent) if several else 1.0
     return {
-        FIVE_QUESTIONS[0]: {"answer": "yes" if shared > 0.75 else "often not",
-                            "evidence": f"{shared:.0%} of neighbouring state pairs share an optimal action"},
-        FIVE_QUESTIONS[1]: {"answer": "yes" if good_elsewhere > 0.75 else "no",
-                            "evidence": f"the actions that enter the goal ({', '.join(DIRECTIONS[a] for a in winning)}) "
-                                        f"are optimal in {good_elsewhere:.0%} of the states"},
-        FIVE_QUESTIONS[2]: {"answer": "only in one goal state",
-                            "evidence": f"1 rewarding state (the goal), entered from {rewarding_states} of 16 states"},
-        FIVE_QUESTIONS[3]: {"answer": "for reaching a state",
-                            "evidence": "r = 1 for every transition into the goal, whatever the action; 0 otherwise"},
-        FIVE_QUESTIONS[4]: {"answer": "yes: the 6 directions form a ring",
-                            "evidence": f"{' → '.join(DIRECTIONS)} → {DIRECTIONS[0]}; where a state has "
-                                        f"several optimal actions they are ring neighbours in "
-                                        f"{ring_neighbours:.0%} of the cases"},
+        FIVE_QUESTIONS[0]: {
+            "answer": "yes" if shared > 0.75 else "often not",
+            "evidence": f"{shared:.0%} of neighbouring state pairs share an optimal action",
+        },
+        FIVE_QUESTIONS[1]: {
+            "answer": "yes" if good_elsewhere > 0.75 else "no",
+            "evidence": f"the actions that enter the goal ({', '.join(DIRECTIONS[a] for a in winning)}) "
+            f"are optimal in {good_elsewhere:.0%} of the states",
+        },
+        FIVE_QUESTIONS[2]: {
+            "answer": "only in one goal state",
+            "evidence": f"1 rewarding state (the goal), entered from {rewarding_states} of 16 states",
+        },
+        FIVE_QUESTIONS[3]: {
+            "answer": "for reaching a state",
+            "evidence": "r = 1 for every transition into the goal, whatever the action; 0 otherwise",
+        },
+        FIVE_QUESTIONS[4]: {
+            "answer": "yes: the 6 directions form a ring",
+            "evidence": f"{' → '.join(DIRECTIONS)} → {DIRECTIONS[0]}; where a state has "
+            f"several optimal actions they are ring neighbours in "
+            f"{ring_neighbours:.0%} of the cases",
+        },
     }

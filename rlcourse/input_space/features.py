@@ -17,6 +17,7 @@ with basis functions φ_j centred on points s_j of the state space. This module 
 
 Shapes: ``states`` (d,) or (N, d); ``centers`` (J, d); ``widths`` (d,); features (J,) or (N, J).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -111,7 +112,7 @@ class _SeparablePlan:
     then one outer product per grid (same values as :func:`rbf_features` up to rounding).
     """
 
-    axes: tuple[np.ndarray, ...]        # per dimension d: the axis points of all grids, concatenated
+    axes: tuple[np.ndarray, ...]  # per dimension d: the axis points of all grids, concatenated
     inv_widths: tuple[np.ndarray, ...]  # per dimension d: 1/σ_d of the grid each point belongs to
     blocks: tuple[tuple[tuple[slice, ...], int, int], ...]  # per grid: slices into axes[d], first column, J
 
@@ -127,23 +128,26 @@ class _SeparablePlan:
             start += len(c)
         return cls(
             axes=tuple(np.concatenate([a[d] for a in axes]) for d in range(dims)),
-            inv_widths=tuple(np.concatenate([np.full(len(a[d]), 1.0 / w[d]) for a, (_, w) in zip(axes, grids)])
-                             for d in range(dims)),
+            inv_widths=tuple(
+                np.concatenate([np.full(len(a[d]), 1.0 / w[d]) for a, (_, w) in zip(axes, grids)]) for d in range(dims)
+            ),
             blocks=tuple(blocks),
         )
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
         states = np.atleast_2d(np.asarray(states, dtype=float))
         n = len(states)
-        g = [np.exp(-0.5 * np.square((states[:, d, None] - axis) * inv))
-             for d, (axis, inv) in enumerate(zip(self.axes, self.inv_widths))]
+        g = [
+            np.exp(-0.5 * np.square((states[:, d, None] - axis) * inv))
+            for d, (axis, inv) in enumerate(zip(self.axes, self.inv_widths))
+        ]
         out = np.empty((n, self.blocks[-1][1] + self.blocks[-1][2]))
         for slices, start, size in self.blocks:
             parts = [g[d][:, sl] for d, sl in enumerate(slices)]
             phi = parts[0]
             for part in parts[1:-1]:
                 phi = (phi[:, :, None] * part[:, None, :]).reshape(n, -1)  # last dimension fastest
-            block = out[:, start:start + size]
+            block = out[:, start : start + size]
             if len(parts) == 1:
                 block[:] = phi
             else:  # the last outer product goes straight into the output block
@@ -152,7 +156,7 @@ class _SeparablePlan:
 
     def one_hot(self, states: np.ndarray) -> np.ndarray:
         """:func:`tabular_features` on ONE grid: the nearest centre, found per dimension (cell index)."""
-        (slices, _, size), = self.blocks
+        ((slices, _, size),) = self.blocks
         states = np.atleast_2d(np.asarray(states, dtype=float))
         index = np.zeros(len(states), dtype=int)
         for d, sl in enumerate(slices):

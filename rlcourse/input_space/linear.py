@@ -9,6 +9,7 @@ nothing else changes. :func:`q_values` and :func:`sarsa_update` are the referenc
 q4; its q3, ε-greedy, is :func:`rlcourse.policies.epsilon_greedy`). :class:`SarsaLambda` is the same rule with eligibility
 traces, vectorised over R independent runs (weights of shape (R, n_actions, J)).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -12,6 +12,7 @@ Two ways to run SARSA on Mountain Car:
 
 :func:`greedy_evaluation` scores a learned Q on the registered ``MountainCar-v0`` (200-step cap).
 """
+
 from __future__ import annotations
 
 import time
@@ -40,9 +41,9 @@ GOAL_POSITION: float = _GYM_MC.goal_position
 GOAL_VELOCITY: float = _GYM_MC.goal_velocity
 FORCE: float = _GYM_MC.force
 GRAVITY: float = _GYM_MC.gravity
-LOW: np.ndarray = _GYM_MC.low.astype(float)    # observation box: (position, velocity)
+LOW: np.ndarray = _GYM_MC.low.astype(float)  # observation box: (position, velocity)
 HIGH: np.ndarray = _GYM_MC.high.astype(float)
-N_ACTIONS: int = int(_GYM_MC.action_space.n)   # 0 push left, 1 no push, 2 push right
+N_ACTIONS: int = int(_GYM_MC.action_space.n)  # 0 push left, 1 no push, 2 push right
 # The start interval is hard-coded inside MountainCarEnv.reset (not an attribute): position ~ U[-0.6, -0.4),
 # velocity 0. tests/test_mountain_car.py checks gymnasium's resets against it.
 RESET_LOW, RESET_HIGH = -0.6, -0.4
@@ -113,8 +114,7 @@ class LearningCheckError(ValueError):
     """One of the four functions returned what the training loop cannot use (says which, what, on which input)."""
 
 
-def local_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable,
-                sarsa_update: Callable) -> Steps:
+def local_steps(rbf_features: Callable, q_values: Callable, epsilon_greedy: Callable, sarsa_update: Callable) -> Steps:
     """:data:`Steps` that call the four functions here, in this process."""
     return partial(_probes.sarsa_steps, rbf_features, q_values, epsilon_greedy, sarsa_update)
 
@@ -138,8 +138,7 @@ def real_array(value, shape: tuple, what: str, error: type[Exception] = Learning
 def _action(value, n_actions: int, what: str) -> int:
     if isinstance(value, np.ndarray) and value.shape == ():
         value = value[()]
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
-            or not 0 <= value < n_actions:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < n_actions:
         raise LearningCheckError(f"{what}: expected an int action in 0..{n_actions - 1}, got {value!r:.100}")
     return int(value)
 
@@ -147,19 +146,20 @@ def _action(value, n_actions: int, what: str) -> int:
 @dataclass
 class _Run:
     """One seed's training run: its env, its agent's random stream, and where it is in its loop."""
+
     env: gym.Env
-    rng: np.random.Generator         # the agent's stream: it seeds a fresh Generator for each epsilon_greedy call
+    rng: np.random.Generator  # the agent's stream: it seeds a fresh Generator for each epsilon_greedy call
     weights: np.ndarray
-    start: np.ndarray                # the weights when the episode began
-    obs: np.ndarray                  # the observation whose features come next
-    phi: np.ndarray | None = None    # features and action of the state the env last stepped from
-    action: int = 0                  # (phi None: the episode has not taken its first step yet)
+    start: np.ndarray  # the weights when the episode began
+    obs: np.ndarray  # the observation whose features come next
+    phi: np.ndarray | None = None  # features and action of the state the env last stepped from
+    action: int = 0  # (phi None: the episode has not taken its first step yet)
     reward: float = 0.0
     terminated: bool = False
-    over: bool = False               # the last step ended the episode (terminated, or max_steps)
+    over: bool = False  # the last step ended the episode (terminated, or max_steps)
     episode: int = 0
-    t: int = 0                       # steps of this episode
-    total: int = 0                   # steps of the run
+    t: int = 0  # steps of this episode
+    total: int = 0  # steps of the run
 
 
 @dataclass(frozen=True)
@@ -169,7 +169,7 @@ class _Problem:
     alpha: float
     gamma: float
     epsilon: float
-    budget: int | None               # max_total_steps
+    budget: int | None  # max_total_steps
 
 
 def run_sarsa(
@@ -236,18 +236,20 @@ def _keep_pace(seconds: float, done: int, budget: float | None) -> None:
             f"far too slow to learn in time: {done} steps of the runs took {seconds:.0f} s; at this pace the "
             f"{needed} steps a passing run takes would need {seconds / done * needed:.0f} s (the check has "
             f"{budget:.0f} s; the reference functions take about 0.1 ms a step): no printing, no copies of big "
-            "arrays, nothing but the computation in the four functions")
+            "arrays, nothing but the computation in the four functions"
+        )
 
 
 @dataclass
 class _Asked:
     """One step's inputs, as the functions get them, and the raw values they returned."""
+
     obs: np.ndarray
     weights: np.ndarray
-    update: tuple | None             # (φ, a, r, terminated) of the transition that led here; None on a first step
+    update: tuple | None  # (φ, a, r, terminated) of the transition that led here; None on a first step
     seed: int
-    follows: bool = False            # the batch's previous step is this run's previous step: w, φ, a are its own
-    values: tuple = ()               # (φ', Q, action, weights or None) checked for kind and shape
+    follows: bool = False  # the batch's previous step is this run's previous step: w, φ, a are its own
+    values: tuple = ()  # (φ', Q, action, weights or None) checked for kind and shape
 
 
 def _ask_at(run: _Run, follows: bool = False) -> _Asked:
@@ -261,26 +263,51 @@ def _ask(steps_fn: Steps, asked: list[_Asked], problem: _Problem) -> None:
     n_actions, n_features = asked[0].weights.shape
     starts = [a for a in asked if not a.follows]
     prev = [a.update or (np.zeros(n_features), 0, 0.0, False) for a in asked]
-    values = steps_fn(np.stack([a.obs for a in asked]), np.array([p[2] for p in prev], dtype=float),
-                      np.array([p[3] for p in prev]), np.array([a.update is not None for a in asked]),
-                      np.array([a.follows for a in asked]), np.array([a.seed for a in asked], dtype=np.int64),
-                      np.stack([a.weights for a in starts]),
-                      np.stack([a.update[0] if a.update else np.zeros(n_features) for a in starts]),
-                      np.array([a.update[1] if a.update else 0 for a in starts], dtype=np.int64),
-                      problem.centers, problem.widths, problem.epsilon, problem.alpha, problem.gamma)
-    if not (isinstance(values, list) and len(values) == len(asked)
-            and all(isinstance(v, list) and len(v) == 4 for v in values)):
-        raise LearningCheckError(f"a batch of {len(asked)} steps came back as {type(values).__name__} "
-                                 f"{len(values) if isinstance(values, list) else ''} (not one list of 4 each)")
+    values = steps_fn(
+        np.stack([a.obs for a in asked]),
+        np.array([p[2] for p in prev], dtype=float),
+        np.array([p[3] for p in prev]),
+        np.array([a.update is not None for a in asked]),
+        np.array([a.follows for a in asked]),
+        np.array([a.seed for a in asked], dtype=np.int64),
+        np.stack([a.weights for a in starts]),
+        np.stack([a.update[0] if a.update else np.zeros(n_features) for a in starts]),
+        np.array([a.update[1] if a.update else 0 for a in starts], dtype=np.int64),
+        problem.centers,
+        problem.widths,
+        problem.epsilon,
+        problem.alpha,
+        problem.gamma,
+    )
+    if not (
+        isinstance(values, list)
+        and len(values) == len(asked)
+        and all(isinstance(v, list) and len(v) == 4 for v in values)
+    ):
+        raise LearningCheckError(
+            f"a batch of {len(asked)} steps came back as {type(values).__name__} "
+            f"{len(values) if isinstance(values, list) else ''} (not one list of 4 each)"
+        )
     for a, (phi, q, action, weights) in zip(asked, values):
         a.values = (
-            real_array(phi, (n_features,), f"rbf_features returned, for one state of shape {np.shape(a.obs)} and "
-                       f"{n_features} centres, a value"),
-            real_array(q, (n_actions,), f"q_values returned, for weights of shape {(n_actions, n_features)} and "
-                       f"features of shape ({n_features},), a value"),
+            real_array(
+                phi,
+                (n_features,),
+                f"rbf_features returned, for one state of shape {np.shape(a.obs)} and {n_features} centres, a value",
+            ),
+            real_array(
+                q,
+                (n_actions,),
+                f"q_values returned, for weights of shape {(n_actions, n_features)} and "
+                f"features of shape ({n_features},), a value",
+            ),
             action,
-            None if a.update is None else real_array(weights, a.weights.shape, f"sarsa_update returned, for "
-                                                     f"weights of shape {a.weights.shape}, a value"))
+            None
+            if a.update is None
+            else real_array(
+                weights, a.weights.shape, f"sarsa_update returned, for weights of shape {a.weights.shape}, a value"
+            ),
+        )
 
 
 def _advance(run: _Run, i: int, phi: np.ndarray, action: int, steps: np.ndarray, budget: int | None) -> bool:
@@ -340,11 +367,12 @@ def _close(got: np.ndarray, want: np.ndarray, rtol: float = RTOL, atol: float = 
 @dataclass
 class _Planned:
     """A step of a verified run as the references take it: what the student's functions must return there."""
+
     where: str
     asked: _Asked
     phi: np.ndarray
     q: np.ndarray
-    action: int | None               # None: a tie (within tolerance) that the student's epsilon_greedy breaks
+    action: int | None  # None: a tie (within tolerance) that the student's epsilon_greedy breaks
     after: np.ndarray | None = None  # the weights after this step's update
 
 
@@ -387,16 +415,22 @@ def _plan_step(run: _Run, problem: _Problem, follows: bool) -> _Planned:
     phi = _features.rbf_features(run.obs, problem.centers, problem.widths)
     q = _linear.q_values(run.weights, phi)
     greedy = np.flatnonzero(q.max() - q <= ATOL + RTOL * abs(q.max()))
-    return _Planned(f"episode {run.episode + 1}, step {run.t + 1}", _ask_at(run, follows), phi, q,
-                    int(greedy[0]) if len(greedy) == 1 else None)
+    return _Planned(
+        f"episode {run.episode + 1}, step {run.t + 1}",
+        _ask_at(run, follows),
+        phi,
+        q,
+        int(greedy[0]) if len(greedy) == 1 else None,
+    )
 
 
 def _take(run: _Run, i: int, step: _Planned, action: int, steps: np.ndarray, problem: _Problem) -> bool:
     """Take a planned step with ``action``: the references' update, then :func:`_advance`."""
     if step.asked.update is not None:
         phi, a, reward, terminated = step.asked.update
-        step.after = run.weights = _linear.sarsa_update(run.weights, phi, a, reward, step.phi, action, terminated,
-                                                        problem.alpha, problem.gamma)
+        step.after = run.weights = _linear.sarsa_update(
+            run.weights, phi, a, reward, step.phi, action, terminated, problem.alpha, problem.gamma
+        )
     return _advance(run, i, step.phi, action, steps, problem.budget)
 
 
@@ -412,8 +446,10 @@ def _settle(run: _Run, i: int, plan: list[_Planned], steps: np.ndarray, problem:
             raise LearningCheckError(f"q_values differs from the reference (weights @ phi) at {step.where}")
         action = _action(action, len(q), f"epsilon_greedy returned, for Q-values of shape ({len(q)},)")
         if not _close(step.q[action], step.q.max()):
-            raise LearningCheckError(f"epsilon_greedy with epsilon = 0 chose action {action}, not a greedy one, "
-                                     f"at {step.where} (Q-values {np.round(step.q, 4)})")
+            raise LearningCheckError(
+                f"epsilon_greedy with epsilon = 0 chose action {action}, not a greedy one, "
+                f"at {step.where} (Q-values {np.round(step.q, 4)})"
+            )
         if step.action is None:  # the tie this run waited at: the student's choice
             live = _take(run, i, step, action, steps, problem)
         if weights is not None and not _close(weights, step.after):
@@ -454,7 +490,7 @@ class LearningCheckConfig:
     epsilon: float = 0.0
     max_steps: int = 1_000
     max_total_steps: int = 15_000
-    reference_steps: int = 7_000   # steps a passing run takes at least (the verified run's batch plan is sized by it)
+    reference_steps: int = 7_000  # steps a passing run takes at least (the verified run's batch plan is sized by it)
 
 
 LEARNING_CHECK = LearningCheckConfig()
@@ -480,9 +516,20 @@ def learning_check_run(
     """
     centers, widths = learning_check_features()
     cfg = LEARNING_CHECK
-    return run_sarsa(steps_fn, seeds=tuple(seeds), episodes=episodes, centers=centers, widths=widths,
-                     alpha=cfg.alpha, gamma=cfg.gamma, epsilon=cfg.epsilon, max_steps=cfg.max_steps,
-                     max_total_steps=cfg.max_total_steps, verify=verify, time_budget=time_budget)
+    return run_sarsa(
+        steps_fn,
+        seeds=tuple(seeds),
+        episodes=episodes,
+        centers=centers,
+        widths=widths,
+        alpha=cfg.alpha,
+        gamma=cfg.gamma,
+        epsilon=cfg.epsilon,
+        max_steps=cfg.max_steps,
+        max_total_steps=cfg.max_total_steps,
+        verify=verify,
+        time_budget=time_budget,
+    )
 
 
 def learning_check(
@@ -495,8 +542,9 @@ def learning_check(
 ) -> np.ndarray:
     """:func:`learning_check_run` with the four functions called here: the same numbers as ex1 q5's check,
     which runs this loop in the grader and calls the student's functions in their process."""
-    return learning_check_run(local_steps(rbf_features, q_values, epsilon_greedy, sarsa_update),
-                              seeds=seeds, episodes=episodes)
+    return learning_check_run(
+        local_steps(rbf_features, q_values, epsilon_greedy, sarsa_update), seeds=seeds, episodes=episodes
+    )
 
 
 def learning_statistic(steps: np.ndarray, last: int = LEARNING_CHECK.last) -> float:
@@ -508,11 +556,13 @@ def learning_statistic(steps: np.ndarray, last: int = LEARNING_CHECK.last) -> fl
 # SARSA(λ): a plain one-run loop on gymnasium, and the batch version over R runs
 # ----------------------------------------------------------------------------------------------------------
 
+
 @dataclass
 class SarsaRuns:
     """R training runs of SARSA(λ) on Mountain Car (R = 1 for the plain loop)."""
-    steps: np.ndarray        # (R, episodes) steps per episode
-    weights: np.ndarray      # (R, n_actions, J) final weights
+
+    steps: np.ndarray  # (R, episodes) steps per episode
+    weights: np.ndarray  # (R, n_actions, J) final weights
     features: FeatureMap
 
 
@@ -565,8 +615,16 @@ def train_sarsa_lambda_plain(
     features = features or default_features()
     rng = np.random.default_rng(seed)
     c = config
-    agent = SarsaLambda(1, int(env.action_space.n), features.n_features, c.alpha / mean_feature_sum(features), c.gamma,
-                        c.lam, c.trace, c.init)
+    agent = SarsaLambda(
+        1,
+        int(env.action_space.n),
+        features.n_features,
+        c.alpha / mean_feature_sum(features),
+        c.gamma,
+        c.lam,
+        c.trace,
+        c.init,
+    )
     steps = np.zeros(episodes, dtype=int)
     for episode in range(episodes):
         obs, _ = env.reset(seed=seed if episode == 0 else None)
@@ -609,8 +667,9 @@ def train_sarsa_lambda(
     sequence = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     env_seed, agent_seed = sequence.spawn(2)
     env, rng = BatchMountainCar(n_runs, np.random.default_rng(env_seed)), np.random.default_rng(agent_seed)
-    agent = SarsaLambda(n_runs, N_ACTIONS, features.n_features, c.alpha / mean_feature_sum(features), c.gamma, c.lam,
-                        c.trace, c.init)
+    agent = SarsaLambda(
+        n_runs, N_ACTIONS, features.n_features, c.alpha / mean_feature_sum(features), c.gamma, c.lam, c.trace, c.init
+    )
     steps = np.zeros((n_runs, episodes), dtype=int)
     episode = np.zeros(n_runs, dtype=int)
     t = np.zeros(n_runs, dtype=int)
@@ -626,8 +685,16 @@ def train_sarsa_lambda(
             phi_next = features(state)
             q_next = agent.q_values(phi_next)
             action_next = batch_epsilon_greedy(q_next, c.epsilon, rng)
-            agent.update(phi, action, reward, phi_next, action_next, terminated, active=active,
-                         q_next=q_next[runs_all, action_next])
+            agent.update(
+                phi,
+                action,
+                reward,
+                phi_next,
+                action_next,
+                terminated,
+                active=active,
+                q_next=q_next[runs_all, action_next],
+            )
             t += 1
             done = active & (terminated | (t >= max_steps))
             if done.any():
@@ -671,21 +738,25 @@ def learning_curves(
     if n_runs <= BLOCK_RUNS:
         return train_sarsa_lambda(n_runs, episodes, seed, progress=progress, **kwargs).steps
     sizes = [BLOCK_RUNS] * (n_runs // BLOCK_RUNS) + ([n_runs % BLOCK_RUNS] if n_runs % BLOCK_RUNS else [])
-    jobs = [(size, episodes, child, kwargs) for size, child in zip(sizes, np.random.SeedSequence(seed).spawn(len(sizes)))]
+    jobs = [
+        (size, episodes, child, kwargs) for size, child in zip(sizes, np.random.SeedSequence(seed).spawn(len(sizes)))
+    ]
     if n_jobs <= 1:
         blocks = [_block_steps(job) for job in tqdm(jobs, disable=not progress, desc="blocks of runs")]
     else:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=n_jobs) as pool:
-            blocks = list(tqdm(pool.map(_block_steps, jobs), total=len(jobs), disable=not progress,
-                               desc="blocks of runs"))
+            blocks = list(
+                tqdm(pool.map(_block_steps, jobs), total=len(jobs), disable=not progress, desc="blocks of runs")
+            )
     return np.concatenate(blocks)
 
 
 # ----------------------------------------------------------------------------------------------------------
 # Greedy evaluation on the registered env
 # ----------------------------------------------------------------------------------------------------------
+
 
 def greedy_evaluation(
     weights: np.ndarray, features: Callable[[np.ndarray], np.ndarray], episodes: int = 100, seed: int = 0

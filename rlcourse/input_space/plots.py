@@ -4,6 +4,7 @@ A "model" below is a pair ``(weights, features)``: weights w of shape (n_actions
 ``features(states (N, d)) -> (N, J)`` (e.g. :class:`rlcourse.input_space.features.FeatureMap`), so that
 Q(s, a) = Σ_j w_aj φ_j(s). The state space is 2-D (Mountain Car: position x, velocity v).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
@@ -61,8 +62,15 @@ def plot_basis_functions(
 
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     ax, ax_cut = fig.subplots(1, 2)
-    image = ax.pcolormesh(X, V, phi[:, list(highlight)].max(axis=1).reshape(X.shape), cmap="viridis",
-                          shading="auto", vmin=0, vmax=max(1.0, phi.max()))
+    image = ax.pcolormesh(
+        X,
+        V,
+        phi[:, list(highlight)].max(axis=1).reshape(X.shape),
+        cmap="viridis",
+        shading="auto",
+        vmin=0,
+        vmax=max(1.0, phi.max()),
+    )
     fig.colorbar(image, ax=ax, label="φ_j(s)  (highlighted j)")
     for c, w in zip(centers, np.broadcast_to(widths, centers.shape)):  # widths (d,) or one row per centre
         ax.add_patch(Ellipse(c, 2 * w[0], 2 * w[1], fill=False, lw=0.6, color="w", alpha=0.7))
@@ -143,8 +151,11 @@ def plot_greedy_policy(
         ax.pcolormesh(X, V, greedy, cmap=cmap, vmin=-0.5, vmax=n_actions - 0.5, shading="auto")
         ax.set_title(title)
         _label_axes(ax)
-    fig.legend(handles=[Patch(color=cmap(i), label=name) for i, name in enumerate(action_names)],
-               loc="outside lower center", ncols=n_actions)
+    fig.legend(
+        handles=[Patch(color=cmap(i), label=name) for i, name in enumerate(action_names)],
+        loc="outside lower center",
+        ncols=n_actions,
+    )
     return fig
 
 

@@ -5,6 +5,7 @@ pixels (``camera``) → Gabor amplitudes (``gabor``) → view cells after rotati
 ``rlcourse/PlaceCellArena-v0`` and ``experiment`` runs exploration and trials; ``seed_runs`` keeps the
 benchmark's per-seed runs that lecture 06 loads from data/.
 """
+
 from rlcourse.navigation.action_cells import ring_update
 from rlcourse.navigation.gabor import gabor_amplitudes, gabor_kernel
 from rlcourse.navigation.view_cells import best_rotation, should_recruit

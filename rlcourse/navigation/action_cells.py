@@ -11,6 +11,7 @@ With eligibility traces the same factor goes into the trace, e_j(a) ← γλ e_j
 and every step w ← w + α δ e, where δ = r + γ Q(s', a') − Q(s, a) (SARSA) or r + γ max_a Q(s', a) −
 Q(s, a) (Watkins' Q(λ): traces are cut after an exploratory action).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -39,8 +40,9 @@ def ring_factor(action: int, n_actions: int = N_ACTIONS, width: float = 0.0, nei
     return np.where(d == 0, 1.0, neighbours * np.exp(-(d**2) / (2 * width**2)))
 
 
-def ring_update(weights: np.ndarray, activity: np.ndarray, action: int, delta: float, alpha: float,
-                width: float) -> np.ndarray:
+def ring_update(
+    weights: np.ndarray, activity: np.ndarray, action: int, delta: float, alpha: float, width: float
+) -> np.ndarray:
     """New weights (n_actions, n_cells): w(a) + α δ G(a, action) φ for every action a on the ring."""
     weights = np.asarray(weights, dtype=float)
     factor = ring_factor(action, weights.shape[0], width)
@@ -58,10 +60,21 @@ class ActionCells:
     step G φ = ring_update(0, φ, a, 1, κ, width) + (1 − κ) φ at a.
     """
 
-    def __init__(self, n_actions: int = N_ACTIONS, alpha: float = 0.1, gamma: float = 0.95, lam: float = 0.9,
-                 width: float = 5.0, method: str = "sarsa", policy: str = "epsilon", epsilon: float = 0.1,
-                 beta: float = 50.0, update: Callable | None = None, neighbours: float = 1.0,
-                 trace: str = "accumulating"):
+    def __init__(
+        self,
+        n_actions: int = N_ACTIONS,
+        alpha: float = 0.1,
+        gamma: float = 0.95,
+        lam: float = 0.9,
+        width: float = 5.0,
+        method: str = "sarsa",
+        policy: str = "epsilon",
+        epsilon: float = 0.1,
+        beta: float = 50.0,
+        update: Callable | None = None,
+        neighbours: float = 1.0,
+        trace: str = "accumulating",
+    ):
         if method not in ("sarsa", "q") or policy not in ("epsilon", "softmax"):
             raise ValueError("method is 'sarsa' or 'q'; policy is 'epsilon' or 'softmax'")
         if trace not in ("accumulating", "replacing"):
@@ -94,8 +107,9 @@ class ActionCells:
     def reset_traces(self) -> None:
         self.traces[:] = 0.0
 
-    def learn(self, phi: np.ndarray, action: int, reward: float, phi_next: np.ndarray | None,
-              next_action: int | None) -> float:
+    def learn(
+        self, phi: np.ndarray, action: int, reward: float, phi_next: np.ndarray | None, next_action: int | None
+    ) -> float:
         """One TD(λ) step from (φ, a, r, φ', a'); ``phi_next`` None marks a terminal transition. Returns δ."""
         self.grow(len(phi) if phi_next is None else len(phi_next))
         phi = np.pad(phi, (0, self.weights.shape[1] - len(phi)))
@@ -110,13 +124,13 @@ class ActionCells:
                 greedy_next = bool(q_next[next_action] == q_next.max())
         delta = target - self.weights[action] @ phi
         self.traces *= self.gamma * self.lam
-        if self.update is not None:   # κ G + (1 − κ) at the winner: the given update at rate κ, the rest by hand
+        if self.update is not None:  # κ G + (1 − κ) at the winner: the given update at rate κ, the rest by hand
             kappa = self.neighbours if self.width > 0 else 1.0
             step = np.array(self.update(np.zeros_like(self.traces), phi, action, 1.0, kappa, self.width), dtype=float)
             step[action] += (1.0 - kappa) * phi
         else:
             step = ring_factor(action, self.n_actions, self.width, self.neighbours)[:, None] * phi[None, :]
-        if self.trace == "replacing":   # e ← max(γλ e, G φ): repeated similar steps do not pile up
+        if self.trace == "replacing":  # e ← max(γλ e, G φ): repeated similar steps do not pile up
             np.maximum(self.traces, step, out=self.traces)
         else:
             self.traces += step

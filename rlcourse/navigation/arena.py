@@ -13,6 +13,7 @@ on a ring, θ_a = 2π a / 120; the robot turns to θ_a and tries to move a fixed
 (it slides along the wall, it does not pass through). The wall patterns give each segment its own
 grey level, or stripes along the segment, so that the panoramic view (``camera.py``) identifies places.
 """
+
 from __future__ import annotations
 
 import json
@@ -22,25 +23,26 @@ from pathlib import Path
 import numpy as np
 import pymunk
 
-N_ACTIONS = 120                 # movement directions on a ring, 3° apart
-ROBOT_RADIUS = 2.75             # cm: a Khepera is ≈ 5.5 cm across
-STEP_LENGTH = 4.0               # cm moved per action
+N_ACTIONS = 120  # movement directions on a ring, 3° apart
+ROBOT_RADIUS = 2.75  # cm: a Khepera is ≈ 5.5 cm across
+STEP_LENGTH = 4.0  # cm moved per action
 ARENA_DIR = Path(__file__).resolve().parents[2] / "data" / "arenas"
 LAYOUTS = ("empty", "obstacle", "office")
-_SUBSTEPS = 4                   # physics sub-steps per action (collisions resolve within a step)
-_SETTLE_STEPS = 2               # extra sub-steps at rest that remove the overlap of a fast contact
+_SUBSTEPS = 4  # physics sub-steps per action (collisions resolve within a step)
+_SETTLE_STEPS = 2  # extra sub-steps at rest that remove the overlap of a fast contact
 
 
 @dataclass
 class Layout:
     """Arena geometry as data: segments (n, 2, 2), their patterns, obstacle polygons, goal disc."""
+
     name: str
     size: tuple[float, float]
-    segments: np.ndarray                      # (n_segments, 2 endpoints, xy)
-    grey: np.ndarray                          # (n_segments,) base grey level in [0, 1]
-    stripe_period: np.ndarray                 # (n_segments,) cm; inf = uniform
-    stripe_contrast: np.ndarray               # (n_segments,)
-    obstacles: list[np.ndarray] = field(default_factory=list)   # polygons (k, 2)
+    segments: np.ndarray  # (n_segments, 2 endpoints, xy)
+    grey: np.ndarray  # (n_segments,) base grey level in [0, 1]
+    stripe_period: np.ndarray  # (n_segments,) cm; inf = uniform
+    stripe_contrast: np.ndarray  # (n_segments,)
+    obstacles: list[np.ndarray] = field(default_factory=list)  # polygons (k, 2)
     goal_center: np.ndarray = field(default_factory=lambda: np.zeros(2))
     goal_radius: float = 7.0
 
@@ -116,14 +118,19 @@ class Arena:
     ``position`` (cm) and ``heading`` (radians, the direction of the last move) describe the robot.
     """
 
-    def __init__(self, layout: str | Layout = "empty", robot_radius: float = ROBOT_RADIUS,
-                 step_length: float = STEP_LENGTH, n_actions: int = N_ACTIONS):
+    def __init__(
+        self,
+        layout: str | Layout = "empty",
+        robot_radius: float = ROBOT_RADIUS,
+        step_length: float = STEP_LENGTH,
+        n_actions: int = N_ACTIONS,
+    ):
         self.layout = load_layout(layout) if isinstance(layout, (str, Path)) else layout
         self.robot_radius, self.step_length, self.n_actions = robot_radius, step_length, n_actions
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
-        self.space.collision_slop = 0.01       # cm of overlap allowed
-        self.space.collision_bias = 1e-6       # resolve overlaps within one step
+        self.space.collision_slop = 0.01  # cm of overlap allowed
+        self.space.collision_bias = 1e-6  # resolve overlaps within one step
         for (ax, ay), (bx, by) in self.layout.segments:
             wall = pymunk.Segment(self.space.static_body, (ax, ay), (bx, by), 0.1)
             wall.elasticity, wall.friction = 0.0, 0.0
@@ -186,7 +193,7 @@ class Arena:
         self.body.velocity = (float(velocity[0]), float(velocity[1]))
         for _ in range(_SUBSTEPS):
             self.space.step(dt)
-        for _ in range(_SETTLE_STEPS):         # at rest: let the solver push the robot out of any overlap
+        for _ in range(_SETTLE_STEPS):  # at rest: let the solver push the robot out of any overlap
             self.body.velocity = (0.0, 0.0)
             self.space.step(dt)
         self.body.velocity = (0.0, 0.0)

@@ -18,6 +18,7 @@ Learning (full run only), with and without the ring:
 * the same latency ratio in the obstacle and office layouts (5 seeds each);
 * ex6 q6's learning check with the reference pieces: the figures its thresholds stand on (the exercise quotes them).
 """
+
 from __future__ import annotations
 
 import time
@@ -36,9 +37,13 @@ SEEDS = seed_runs.SEEDS
 # chosen setting, they never compared settings.
 SEED_SETS = ((SEEDS, "seeds 0-9"), (range(10, 20), "seeds 10-19"), (range(20, 40), "seeds 20-39, held out"))
 LAYOUT_SEEDS = range(5)
-REFERENCES = {"gabor_kernel": gabor.gabor_kernel, "gabor_amplitudes": gabor.gabor_amplitudes,
-              "best_rotation": view_cells.best_rotation, "should_recruit": view_cells.should_recruit,
-              "ring_update": action_cells.ring_update}   # run_experiment(functions=REFERENCES): the ex6 path
+REFERENCES = {
+    "gabor_kernel": gabor.gabor_kernel,
+    "gabor_amplitudes": gabor.gabor_amplitudes,
+    "best_rotation": view_cells.best_rotation,
+    "should_recruit": view_cells.should_recruit,
+    "ring_update": action_cells.ring_update,
+}  # run_experiment(functions=REFERENCES): the ex6 path
 
 
 def env_steps_per_second(n_steps: int) -> float:
@@ -66,15 +71,37 @@ def _learning_check() -> list[Figure]:
     ring, none = (np.sum(reference["latencies"][c], axis=1) for c in ("ring", "no_ring"))
     where = f"seeds {', '.join(map(str, reference['seeds']))}"
     return [
-        Figure(f"ex6 q6 learning check, reference pieces: first {nc.EARLY} / last {nc.LATE} trials' latency, median "
-               f"over {where}, with the ring", float(np.median(ratios)), "x", f">= {nc.FACTOR:g}",
-               f"per seed {', '.join(f'{r:.1f}' for r in ratios)}", bool(np.median(ratios) >= nc.FACTOR)),
-        Figure(f"ex6 q6 learning check, reference pieces: total latency with the ring ({where})", float(ring.sum()),
-               "steps", "< without the ring", f"per seed {', '.join(map(str, ring))}", bool(ring.sum() < none.sum())),
-        Figure(f"ex6 q6 learning check, reference pieces: total latency without the ring ({where})", float(none.sum()),
-               "steps", "", f"per seed {', '.join(map(str, none))}"),
-        Figure("ex6 q6 learning check, reference pieces, in one process: time", reference["seconds"], "s", "",
-               "the limit is course.toml's; `rlcourse bench grading` times the jailed check"),
+        Figure(
+            f"ex6 q6 learning check, reference pieces: first {nc.EARLY} / last {nc.LATE} trials' latency, median "
+            f"over {where}, with the ring",
+            float(np.median(ratios)),
+            "x",
+            f">= {nc.FACTOR:g}",
+            f"per seed {', '.join(f'{r:.1f}' for r in ratios)}",
+            bool(np.median(ratios) >= nc.FACTOR),
+        ),
+        Figure(
+            f"ex6 q6 learning check, reference pieces: total latency with the ring ({where})",
+            float(ring.sum()),
+            "steps",
+            "< without the ring",
+            f"per seed {', '.join(map(str, ring))}",
+            bool(ring.sum() < none.sum()),
+        ),
+        Figure(
+            f"ex6 q6 learning check, reference pieces: total latency without the ring ({where})",
+            float(none.sum()),
+            "steps",
+            "",
+            f"per seed {', '.join(map(str, none))}",
+        ),
+        Figure(
+            "ex6 q6 learning check, reference pieces, in one process: time",
+            reference["seconds"],
+            "s",
+            "",
+            "the limit is course.toml's; `rlcourse bench grading` times the jailed check",
+        ),
     ]
 
 
@@ -83,11 +110,27 @@ def run(quick: bool = False) -> list[Figure]:
     if quick:
         config = replace(config, n_trials=2, exploration_steps=50, max_trial_steps=30)
     steps = env_steps_per_second(300 if quick else 3000)
-    figures = [Figure("environment steps/s (camera + 9000 Gabor responses, 1 process)", steps, "steps/s",
-                      ">= 1000", "issue 7 speed goal", None if quick else steps >= 1000)]
+    figures = [
+        Figure(
+            "environment steps/s (camera + 9000 Gabor responses, 1 process)",
+            steps,
+            "steps/s",
+            ">= 1000",
+            "issue 7 speed goal",
+            None if quick else steps >= 1000,
+        )
+    ]
     elapsed = _seconds(config)
-    figures.append(Figure(f"one seed's {config.n_trials}-trial experiment (with exploration)", elapsed, "s",
-                          "<= 60", "issue 7 speed goal", None if quick else elapsed <= 60))
+    figures.append(
+        Figure(
+            f"one seed's {config.n_trials}-trial experiment (with exploration)",
+            elapsed,
+            "s",
+            "<= 60",
+            "issue 7 speed goal",
+            None if quick else elapsed <= 60,
+        )
+    )
     if quick:
         return figures
     for seeds, name in SEED_SETS:
@@ -96,26 +139,74 @@ def run(quick: bool = False) -> list[Figure]:
         ring, none = runs["full"], runs["no_ring"]
         where = f"median of {len(seeds)} seeds, {name}"
         ratio = seed_runs.median(ring, "policy_ratio")
-        figures.append(Figure(f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; "
-                              f"{where})", ratio, "x", "<= 1.5",
-                              "Stroesslin et al. 2005: navigation map after ~20 trials", ratio <= 1.5))
+        figures.append(
+            Figure(
+                f"escape latency after 20 trials / shortest path (learned policy, 10 starts per seed; {where})",
+                ratio,
+                "x",
+                "<= 1.5",
+                "Stroesslin et al. 2005: navigation map after ~20 trials",
+                ratio <= 1.5,
+            )
+        )
         if seeds is SEEDS:
-            figures.append(Figure(f"the same while it goes on learning in those 10 trials ({where})",
-                                  seed_runs.median(ring, "learning_ratio"), "x", "", "for comparison"))
+            figures.append(
+                Figure(
+                    f"the same while it goes on learning in those 10 trials ({where})",
+                    seed_runs.median(ring, "learning_ratio"),
+                    "x",
+                    "",
+                    "for comparison",
+                )
+            )
         with_ring, without = (seed_runs.median(r, "trials_to_criterion") for r in (ring, none))
-        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation ({where})",
-                              with_ring, "trials", "< without ring", "lecture: neighbouring actions learn too",
-                              with_ring < without))
-        figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation ({where})",
-                              without, "trials", "", "ablation"))
+        figures.append(
+            Figure(
+                f"trials until 3 trials take <= 1.5 x shortest, with ring generalisation ({where})",
+                with_ring,
+                "trials",
+                "< without ring",
+                "lecture: neighbouring actions learn too",
+                with_ring < without,
+            )
+        )
+        figures.append(
+            Figure(
+                f"trials until 3 trials take <= 1.5 x shortest, without ring generalisation ({where})",
+                without,
+                "trials",
+                "",
+                "ablation",
+            )
+        )
         for ablation in (name for name in runs if name not in ("full", "no_ring")):
-            figures.append(Figure(f"escape latency after 20 trials / shortest path, {ablation} ({where})",
-                                  seed_runs.median(runs[ablation], "policy_ratio"), "x", "", "ablation"))
-            figures.append(Figure(f"trials until 3 trials take <= 1.5 x shortest, {ablation} ({where})",
-                                  seed_runs.median(runs[ablation], "trials_to_criterion"), "trials", "", "ablation"))
+            figures.append(
+                Figure(
+                    f"escape latency after 20 trials / shortest path, {ablation} ({where})",
+                    seed_runs.median(runs[ablation], "policy_ratio"),
+                    "x",
+                    "",
+                    "ablation",
+                )
+            )
+            figures.append(
+                Figure(
+                    f"trials until 3 trials take <= 1.5 x shortest, {ablation} ({where})",
+                    seed_runs.median(runs[ablation], "trials_to_criterion"),
+                    "trials",
+                    "",
+                    "ablation",
+                )
+            )
     for layout in ("obstacle", "office"):
         results = seed_runs.run_conditions(replace(config, layout=layout), LAYOUT_SEEDS, ("full",))["full"]
-        figures.append(Figure(f"escape latency after 20 trials / shortest path, {layout} layout (median of 5 seeds)",
-                              seed_runs.median(results, "policy_ratio"), "x", "",
-                              "lecture: office environment (Sheynikhovich et al. 2009)"))
+        figures.append(
+            Figure(
+                f"escape latency after 20 trials / shortest path, {layout} layout (median of 5 seeds)",
+                seed_runs.median(results, "policy_ratio"),
+                "x",
+                "",
+                "lecture: office environment (Sheynikhovich et al. 2009)",
+            )
+        )
     return figures + _learning_check()

@@ -11,6 +11,7 @@ distance D. The wall, of height H, seen from a camera at height h, covers the el
 atan(−h/D) … atan((H − h)/D): near walls fill the column, far walls are a thin band at the horizon.
 Above is a bright sky, below a mid-grey floor. All rays and segments are handled at once (numpy).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -25,12 +26,13 @@ SKY, FLOOR = 0.95, 0.4
 @dataclass(frozen=True)
 class Camera:
     """Panoramic camera geometry. ``fov_deg`` is configurable (lecture: real robot 240°, simulated 280°–360°)."""
+
     fov_deg: float = 360.0
-    width: int = 360              # columns (azimuth samples)
-    height: int = 32              # rows (elevation samples)
-    vfov_deg: float = 60.0        # vertical field of view, centred on the horizon
-    wall_height: float = 15.0     # cm
-    camera_height: float = 3.0    # cm above the floor
+    width: int = 360  # columns (azimuth samples)
+    height: int = 32  # rows (elevation samples)
+    vfov_deg: float = 60.0  # vertical field of view, centred on the horizon
+    wall_height: float = 15.0  # cm
+    camera_height: float = 3.0  # cm above the floor
 
     def __post_init__(self):
         if not 0 < self.fov_deg <= 360:
@@ -57,11 +59,11 @@ def cast_rays(segments: np.ndarray, origin: np.ndarray, angles: np.ndarray):
 
     Rays that hit nothing (only possible in an open layout) get index −1 and distance inf.
     """
-    d = np.stack([np.cos(angles), np.sin(angles)], axis=1)[:, None, :]      # (rays, 1, 2)
-    a = segments[None, :, 0, :]                                             # (1, segs, 2)
+    d = np.stack([np.cos(angles), np.sin(angles)], axis=1)[:, None, :]  # (rays, 1, 2)
+    a = segments[None, :, 0, :]  # (1, segs, 2)
     e = segments[None, :, 1, :] - a
     ao = a - origin
-    denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]                   # d × e
+    denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]  # d × e
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (ao[..., 0] * e[..., 1] - ao[..., 1] * e[..., 0]) / denom
         u = (ao[..., 0] * d[..., 1] - ao[..., 1] * d[..., 0]) / denom
@@ -79,8 +81,8 @@ def panoramic_view(layout: Layout, position: np.ndarray, heading: float, camera:
     hit = index >= 0
     intensity = np.where(hit, wall_intensity(layout, np.maximum(index, 0), along), SKY)
     distance = np.where(hit, distance, np.inf)
-    top = np.arctan2(camera.wall_height - camera.camera_height, distance)        # (width,)
+    top = np.arctan2(camera.wall_height - camera.camera_height, distance)  # (width,)
     bottom = np.arctan2(-camera.camera_height, distance)
-    elevation = camera.elevations()[:, None]                                      # (height, 1)
+    elevation = camera.elevations()[:, None]  # (height, 1)
     image = np.where(elevation > top, SKY, np.where(elevation < bottom, FLOOR, intensity[None, :]))
     return image.astype(np.float32)

@@ -7,6 +7,7 @@ Action: one of 120 movement directions, θ_a = 2π a / 120. Reward ``goal_reward
 goal disc (the episode terminates), ``step_reward`` otherwise. ``render_mode="rgb_array"`` draws the
 arena from above: walls in their grey levels, the goal in green, the robot in red with its heading.
 """
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -17,15 +18,22 @@ from rlcourse.navigation.arena import N_ACTIONS, Arena
 from rlcourse.navigation.camera import Camera, panoramic_view
 from rlcourse.navigation.gabor import GaborBank, default_bank
 
-RENDER_SCALE = 6   # pixels per cm
+RENDER_SCALE = 6  # pixels per cm
 
 
 class PlaceCellArenaEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, layout: str = "empty", observation: str = "gabor", fov_deg: float = 360.0,
-                 render_mode: str | None = None, bank: GaborBank | None = None, step_reward: float = 0.0,
-                 goal_reward: float = 1.0):
+    def __init__(
+        self,
+        layout: str = "empty",
+        observation: str = "gabor",
+        fov_deg: float = 360.0,
+        render_mode: str | None = None,
+        bank: GaborBank | None = None,
+        step_reward: float = 0.0,
+        goal_reward: float = 1.0,
+    ):
         if observation not in ("image", "gabor"):
             raise ValueError("observation is 'image' or 'gabor'")
         self.arena = Arena(layout)
@@ -97,9 +105,10 @@ def render_arena(arena: Arena, scale: int = RENDER_SCALE) -> np.ndarray:
     image[goal] = (120, 200, 120)
     for polygon in arena.layout.obstacles:
         from rlcourse.navigation.arena import _inside_polygon
+
         inside = _inside_polygon(world.reshape(-1, 2), polygon).reshape(h, w)
         image[inside] = (90, 90, 90)
-    for k, (a, b) in enumerate(arena.layout.segments):         # walls in their grey level, 1 cm thick
+    for k, (a, b) in enumerate(arena.layout.segments):  # walls in their grey level, 1 cm thick
         ab = b - a
         t = np.clip(((world - a) @ ab) / (ab @ ab), 0, 1)
         near = np.linalg.norm(world - (a + t[..., None] * ab), axis=-1) <= 0.6

@@ -13,6 +13,7 @@ steps is the trial's escape latency, compared with the shortest possible number 
 in the run (bank kernels, responses, view matching, recruitment, the ring update of the traces), so
 that with all five given no library version of them is called. Missing keys: the library's.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -41,14 +42,14 @@ class NavigationConfig:
     n_wavelengths: int = 10
     n_orientations: int = 20
     # view cells
-    sigma: float = 0.15         # sharp enough that far cells are silent
+    sigma: float = 0.15  # sharp enough that far cells are silent
     threshold: float = 0.2
     min_active: int = 10
     align: bool = True
     recruit_in_trials: bool = False  # the lecture recruits while exploring
     # action cells
-    width: float = 3.0          # ring generalisation, in actions (0: none — the ablation)
-    alpha: float = 0.5          # on φ/‖φ‖
+    width: float = 3.0  # ring generalisation, in actions (0: none — the ablation)
+    alpha: float = 0.5  # on φ/‖φ‖
     gamma: float = 0.9
     lam: float = 0.9
     # SARSA(λ) with softmax exploration whose β grows 10 → 100 over the trials (how it was chosen: data/navigation/
@@ -56,12 +57,12 @@ class NavigationConfig:
     method: str = "sarsa"
     policy: str = "softmax"
     epsilon: float = 0.1
-    epsilon_final: float | None = None   # ε decays geometrically to this over the trials (None: constant)
-    width_final: float | None = None     # the ring width shrinks geometrically to this (None: constant)
-    neighbours: float = 1.0     # κ: the ring neighbours learn at κ·G of the winner's rate (the winner at 1)
-    trace: str = "replacing"    # e ← max(γλ e, G φ) (accumulating piles up along a straight run)
-    beta: float = 10.0                   # softmax inverse temperature, on Q of φ/‖φ‖
-    beta_final: float | None = 100.0     # β grows geometrically to this over the trials (None: constant)
+    epsilon_final: float | None = None  # ε decays geometrically to this over the trials (None: constant)
+    width_final: float | None = None  # the ring width shrinks geometrically to this (None: constant)
+    neighbours: float = 1.0  # κ: the ring neighbours learn at κ·G of the winner's rate (the winner at 1)
+    trace: str = "replacing"  # e ← max(γλ e, G φ) (accumulating piles up along a straight run)
+    beta: float = 10.0  # softmax inverse temperature, on Q of φ/‖φ‖
+    beta_final: float | None = 100.0  # β grows geometrically to this over the trials (None: constant)
     step_reward: float = -0.02  # every step that does not reach the goal (goal: +1); < 0 drives exploration
 
 
@@ -69,14 +70,14 @@ class NavigationConfig:
 class NavigationResult:
     config: NavigationConfig
     seed: int
-    latencies: np.ndarray                 # (n_trials,) steps to the goal (max_trial_steps if not reached)
-    shortest: np.ndarray                  # (n_trials,) fewest possible steps from each start
-    reached: np.ndarray                   # (n_trials,) bool
-    trajectories: list[np.ndarray]        # positions (steps + 1, 2) of each trial
-    exploration: np.ndarray               # positions of the exploration walk
+    latencies: np.ndarray  # (n_trials,) steps to the goal (max_trial_steps if not reached)
+    shortest: np.ndarray  # (n_trials,) fewest possible steps from each start
+    reached: np.ndarray  # (n_trials,) bool
+    trajectories: list[np.ndarray]  # positions (steps + 1, 2) of each trial
+    exploration: np.ndarray  # positions of the exploration walk
     view_cells: ViewCells = field(repr=False)
     action_cells: ActionCells = field(repr=False)
-    functions: dict = field(default_factory=dict, repr=False)   # the replaced functions (ex6), if any
+    functions: dict = field(default_factory=dict, repr=False)  # the replaced functions (ex6), if any
 
     @property
     def n_cells(self) -> int:
@@ -99,23 +100,38 @@ def make_env(config: NavigationConfig, functions: dict[str, Callable] | None = N
     """The environment of ``config`` with its Gabor bank (Gabor observations), built with ``functions``."""
     functions = _functions(functions)
     camera = Camera(fov_deg=config.fov_deg)
-    bank = default_bank((camera.height, camera.width), n_locations=config.n_locations,
-                        n_wavelengths=config.n_wavelengths, n_orientations=config.n_orientations,
-                        kernel=functions.get("gabor_kernel"), amplitudes=functions.get("gabor_amplitudes"))
-    return PlaceCellArenaEnv(config.layout, observation="gabor", fov_deg=config.fov_deg, bank=bank,
-                             step_reward=config.step_reward)
+    bank = default_bank(
+        (camera.height, camera.width),
+        n_locations=config.n_locations,
+        n_wavelengths=config.n_wavelengths,
+        n_orientations=config.n_orientations,
+        kernel=functions.get("gabor_kernel"),
+        amplitudes=functions.get("gabor_amplitudes"),
+    )
+    return PlaceCellArenaEnv(
+        config.layout, observation="gabor", fov_deg=config.fov_deg, bank=bank, step_reward=config.step_reward
+    )
 
 
-def make_view_cells(config: NavigationConfig, env: PlaceCellArenaEnv,
-                    functions: dict[str, Callable] | None = None) -> ViewCells:
+def make_view_cells(
+    config: NavigationConfig, env: PlaceCellArenaEnv, functions: dict[str, Callable] | None = None
+) -> ViewCells:
     functions = _functions(functions)
     azimuth_step = np.deg2rad(config.fov_deg) / config.n_locations
-    return ViewCells(config.sigma, config.threshold, config.min_active, config.align, azimuth_step,
-                     rotation=functions.get("best_rotation"), recruit_rule=functions.get("should_recruit"))
+    return ViewCells(
+        config.sigma,
+        config.threshold,
+        config.min_active,
+        config.align,
+        azimuth_step,
+        rotation=functions.get("best_rotation"),
+        recruit_rule=functions.get("should_recruit"),
+    )
 
 
-def explore(env: PlaceCellArenaEnv, cells: ViewCells, n_steps: int, rng: np.random.Generator,
-            drift: int = 6) -> np.ndarray:
+def explore(
+    env: PlaceCellArenaEnv, cells: ViewCells, n_steps: int, rng: np.random.Generator, drift: int = 6
+) -> np.ndarray:
     """A persistent random walk recruiting view cells; returns the visited positions."""
     features, info = env.reset(seed=int(rng.integers(2**31)))
     action = int(rng.integers(N_ACTIONS))
@@ -126,7 +142,9 @@ def explore(env: PlaceCellArenaEnv, cells: ViewCells, n_steps: int, rng: np.rand
         features, _, _, _, info = env.step(action)
         positions.append(info["position"])
         blocked = np.linalg.norm(info["position"] - before) < 0.5 * env.arena.step_length
-        action = int(rng.integers(N_ACTIONS)) if blocked else (action + int(rng.integers(-drift, drift + 1))) % N_ACTIONS
+        action = (
+            int(rng.integers(N_ACTIONS)) if blocked else (action + int(rng.integers(-drift, drift + 1))) % N_ACTIONS
+        )
     return np.array(positions)
 
 
@@ -135,8 +153,14 @@ def _unit(phi: np.ndarray) -> np.ndarray:
     return phi / max(float(np.linalg.norm(phi)), 1e-12)
 
 
-def run_trial(env: PlaceCellArenaEnv, cells: ViewCells, agent: ActionCells, config: NavigationConfig,
-              rng: np.random.Generator, learn: bool = True) -> tuple[int, bool, np.ndarray, int]:
+def run_trial(
+    env: PlaceCellArenaEnv,
+    cells: ViewCells,
+    agent: ActionCells,
+    config: NavigationConfig,
+    rng: np.random.Generator,
+    learn: bool = True,
+) -> tuple[int, bool, np.ndarray, int]:
     """One trial from a random start: (latency, reached, positions, shortest steps)."""
     features, info = env.reset(seed=int(rng.integers(2**31)))
     shortest = shortest_path_steps(env.arena, info["position"])
@@ -151,8 +175,9 @@ def run_trial(env: PlaceCellArenaEnv, cells: ViewCells, agent: ActionCells, conf
             if learn:
                 agent.learn(phi, action, reward, None, None)
             return step, True, np.array(positions), shortest
-        phi_next = _unit(cells.observe(normalize(features), info["heading"], info["position"],
-                                       learn=config.recruit_in_trials))
+        phi_next = _unit(
+            cells.observe(normalize(features), info["heading"], info["position"], learn=config.recruit_in_trials)
+        )
         next_action = agent.act(phi_next, rng)
         if learn:
             agent.learn(phi, action, reward, phi_next, next_action)
@@ -160,8 +185,12 @@ def run_trial(env: PlaceCellArenaEnv, cells: ViewCells, agent: ActionCells, conf
     return config.max_trial_steps, False, np.array(positions), shortest
 
 
-def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0, progress: bool = False,
-                   functions: dict[str, Callable] | None = None) -> NavigationResult:
+def run_experiment(
+    config: NavigationConfig = NavigationConfig(),
+    seed: int = 0,
+    progress: bool = False,
+    functions: dict[str, Callable] | None = None,
+) -> NavigationResult:
     """Exploration, then ``n_trials`` trials; everything random comes from ``seed``.
 
     ``functions``: replacements for the five ex6 functions (see the module docstring).
@@ -170,9 +199,20 @@ def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0,
     rng = np.random.default_rng(seed)
     env = make_env(config, functions)
     cells = make_view_cells(config, env, functions)
-    agent = ActionCells(N_ACTIONS, config.alpha, config.gamma, config.lam, config.width, config.method,
-                        config.policy, config.epsilon, config.beta, update=functions.get("ring_update"),
-                        neighbours=config.neighbours, trace=config.trace)
+    agent = ActionCells(
+        N_ACTIONS,
+        config.alpha,
+        config.gamma,
+        config.lam,
+        config.width,
+        config.method,
+        config.policy,
+        config.epsilon,
+        config.beta,
+        update=functions.get("ring_update"),
+        neighbours=config.neighbours,
+        trace=config.trace,
+    )
     exploration = explore(env, cells, config.exploration_steps, rng)
     latencies, shortest, reached, trajectories = [], [], [], []
     for k in tqdm(range(config.n_trials), desc=f"seed {seed}", disable=not progress):
@@ -181,8 +221,18 @@ def run_experiment(config: NavigationConfig = NavigationConfig(), seed: int = 0,
         agent.beta = schedule(config.beta, config.beta_final, k, config.n_trials)
         latency, ok, positions, best = run_trial(env, cells, agent, config, rng)
         latencies.append(latency), reached.append(ok), trajectories.append(positions), shortest.append(best)
-    return NavigationResult(config, seed, np.array(latencies), np.array(shortest), np.array(reached),
-                            trajectories, exploration, cells, agent, functions)
+    return NavigationResult(
+        config,
+        seed,
+        np.array(latencies),
+        np.array(shortest),
+        np.array(reached),
+        trajectories,
+        exploration,
+        cells,
+        agent,
+        functions,
+    )
 
 
 def schedule(start: float, final: float | None, trial: int, n_trials: int) -> float:
@@ -192,11 +242,14 @@ def schedule(start: float, final: float | None, trial: int, n_trials: int) -> fl
     return float(start * (final / start) ** (trial / (n_trials - 1)))
 
 
-def run_seeds(config: NavigationConfig, seeds, progress: bool = False,
-              functions: dict[str, Callable] | None = None) -> list[NavigationResult]:
+def run_seeds(
+    config: NavigationConfig, seeds, progress: bool = False, functions: dict[str, Callable] | None = None
+) -> list[NavigationResult]:
     """The experiment for each seed (one process; a bar over seeds)."""
-    return [run_experiment(config, int(s), functions=functions)
-            for s in tqdm(list(seeds), desc="seeds", disable=not progress)]
+    return [
+        run_experiment(config, int(s), functions=functions)
+        for s in tqdm(list(seeds), desc="seeds", disable=not progress)
+    ]
 
 
 def ablation(config: NavigationConfig, name: str) -> NavigationConfig:
@@ -209,8 +262,9 @@ def ablation(config: NavigationConfig, name: str) -> NavigationConfig:
     }[name]
 
 
-def policy_latencies(result: NavigationResult, n_starts: int = 10, seed: int = 1000,
-                     epsilon: float | None = None, learn: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def policy_latencies(
+    result: NavigationResult, n_starts: int = 10, seed: int = 1000, epsilon: float | None = None, learn: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """Escape latencies of the learned policy (no recruitment) from ``n_starts`` random starts, and their
     shortest paths. ``epsilon`` None: the robot's own policy as the trials left it (softmax at its last β,
     or ε-greedy at its last ε); a number: ε-greedy with that ε (ε = 0 can loop at a wall forever).
@@ -265,10 +319,14 @@ def greedy_direction_map(result: NavigationResult, spacing: float = 5.0, heading
 ABLATIONS = ("full", "no_ring", "no_alignment", "few_filters")
 
 
-def run_ablations(config: NavigationConfig, seeds, names=ABLATIONS, progress: bool = False) -> dict[str, list[NavigationResult]]:
+def run_ablations(
+    config: NavigationConfig, seeds, names=ABLATIONS, progress: bool = False
+) -> dict[str, list[NavigationResult]]:
     """The experiment for every ablation in ``names`` and every seed: {name: [result per seed]}."""
-    return {name: run_seeds(ablation(config, name), seeds) for name in tqdm(list(names), desc="ablations",
-                                                                           disable=not progress)}
+    return {
+        name: run_seeds(ablation(config, name), seeds)
+        for name in tqdm(list(names), desc="ablations", disable=not progress)
+    }
 
 
 def latency_ratio(result: NavigationResult, n_starts: int = 10, seed: int = 1000, learn: bool = True) -> float:
@@ -284,7 +342,10 @@ def dimensions(result: NavigationResult) -> dict[str, tuple[int, str]]:
     height, width = env.camera.height, env.camera.width
     return {
         "pixels per view": (height * width, "the lecture's robot: > 240 000"),
-        "Gabor amplitudes F(t)": (env.bank.n_responses, f"{len(env.bank.locations)} locations × {env.bank.n_kernels} filters"),
+        "Gabor amplitudes F(t)": (
+            env.bank.n_responses,
+            f"{len(env.bank.locations)} locations × {env.bank.n_kernels} filters",
+        ),
         "view cells φ_j": (result.n_cells, "recruited while exploring"),
         "action cells": (result.action_cells.n_actions, "movement directions on a ring"),
         "weights w_j(a)": (result.action_cells.weights.size, "120 × view cells"),

@@ -15,6 +15,7 @@ responses: :func:`default_bank` has 45 azimuths on the horizon × 10 wavelengths
 :class:`GaborBank` precomputes the patch indices and the kernel matrix, so that one view's responses
 are one gather and one matrix product.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -37,7 +38,7 @@ def _one_blas_thread():
 def gabor_kernel(size: int, wavelength: float, orientation: float, sigma: float) -> np.ndarray:
     """Complex Gabor kernel (size, size): 1/(2πσ²) exp(−(x²+y²)/2σ²) exp(i 2π (x cos θ + y sin θ)/λ)."""
     offset = np.arange(size) - (size - 1) / 2
-    y, x = np.meshgrid(offset, offset, indexing="ij")         # rows, columns
+    y, x = np.meshgrid(offset, offset, indexing="ij")  # rows, columns
     rotated = x * np.cos(orientation) + y * np.sin(orientation)
     envelope = np.exp(-(x**2 + y**2) / (2 * sigma**2)) / (2 * np.pi * sigma**2)
     return envelope * np.exp(1j * 2 * np.pi * rotated / wavelength)
@@ -74,8 +75,9 @@ class GaborBank:
     ``amplitudes``: a function with the signature of :func:`gabor_amplitudes` used instead of the
     precomputed product (a student's function, ex6); None: the fast product.
     """
-    kernels: np.ndarray            # (n_kernels, size, size) complex
-    locations: np.ndarray          # (n_locations, 2) (row, column)
+
+    kernels: np.ndarray  # (n_kernels, size, size) complex
+    locations: np.ndarray  # (n_locations, 2) (row, column)
     image_shape: tuple[int, int]
     amplitudes: Callable | None = None
 
@@ -102,30 +104,41 @@ class GaborBank:
             with _one_blas_thread():
                 return np.asarray(self.amplitudes(image, self.kernels, self.locations), dtype=np.float32)
         patches = np.asarray(image, dtype=np.float32).ravel()[self._flat_index]
-        with _one_blas_thread():   # a small product: BLAS threads only fight (measured 9 ms vs 0.2 ms)
+        with _one_blas_thread():  # a small product: BLAS threads only fight (measured 9 ms vs 0.2 ms)
             pair = patches @ self._matrix
         n = self.n_kernels
         return np.sqrt(pair[:, :n] ** 2 + pair[:, n:] ** 2)
 
 
-def make_kernels(size: int, wavelengths, n_orientations: int, sigma_per_wavelength: float = 0.56,
-                 kernel: Callable | None = None) -> np.ndarray:
+def make_kernels(
+    size: int, wavelengths, n_orientations: int, sigma_per_wavelength: float = 0.56, kernel: Callable | None = None
+) -> np.ndarray:
     """All (wavelength, orientation) kernels, orientations θ = π k / n_orientations; σ = c·λ, at most size/4.
 
     ``kernel``: a function with the signature of :func:`gabor_kernel` to build them with (None: that one).
     """
     kernel = kernel or gabor_kernel
     kernels = [
-        np.asarray(kernel(size, lam, np.pi * k / n_orientations, min(sigma_per_wavelength * lam, size / 4)), dtype=complex)
-        for lam in wavelengths for k in range(n_orientations)
+        np.asarray(
+            kernel(size, lam, np.pi * k / n_orientations, min(sigma_per_wavelength * lam, size / 4)), dtype=complex
+        )
+        for lam in wavelengths
+        for k in range(n_orientations)
     ]
     return np.stack(kernels)
 
 
-def default_bank(image_shape: tuple[int, int] = (32, 360), n_locations: int = 45, n_wavelengths: int = 10,
-                 n_orientations: int = 20, size: int = 17, min_wavelength: float = 3.0,
-                 max_wavelength: float = 16.0, kernel: Callable | None = None,
-                 amplitudes: Callable | None = None) -> GaborBank:
+def default_bank(
+    image_shape: tuple[int, int] = (32, 360),
+    n_locations: int = 45,
+    n_wavelengths: int = 10,
+    n_orientations: int = 20,
+    size: int = 17,
+    min_wavelength: float = 3.0,
+    max_wavelength: float = 16.0,
+    kernel: Callable | None = None,
+    amplitudes: Callable | None = None,
+) -> GaborBank:
     """The lecture-sized bank: ``n_locations`` azimuths on the horizon row × wavelengths × orientations.
 
     Defaults: 45 × 10 × 20 = 9 000 responses (the lecture's ≈ 9 000 filters at 45 locations).
@@ -135,5 +148,4 @@ def default_bank(image_shape: tuple[int, int] = (32, 360), n_locations: int = 45
     height, width = image_shape
     columns = np.round(np.arange(n_locations) * width / n_locations).astype(int)
     locations = np.stack([np.full(n_locations, height // 2), columns], axis=1)
-    return GaborBank(make_kernels(size, wavelengths, n_orientations, kernel=kernel), locations, image_shape,
-                     amplitudes)
+    return GaborBank(make_kernels(size, wavelengths, n_orientations, kernel=kernel), locations, image_shape, amplitudes)

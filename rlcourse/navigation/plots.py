@@ -1,4 +1,5 @@
 """Figures of lecture example 2 (the place-cell robot); each function returns a matplotlib Figure."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -19,7 +20,7 @@ def _draw_layout(ax, layout: Layout) -> None:
     colours = [str(np.clip(g, 0, 0.9)) for g in layout.grey]
     ax.add_collection(LineCollection(layout.segments, colors=colours, linewidths=4))
     for (a, b), period in zip(layout.segments, layout.stripe_period):
-        if np.isfinite(period):                                    # mark striped walls
+        if np.isfinite(period):  # mark striped walls
             ax.add_collection(LineCollection([[a, b]], colors="k", linewidths=4, linestyles=(0, (1, 1))))
     width, height = layout.size
     ax.set_xlim(-2, width + 2), ax.set_ylim(-2, height + 2)
@@ -27,8 +28,9 @@ def _draw_layout(ax, layout: Layout) -> None:
     ax.set_xlabel("x (cm)"), ax.set_ylabel("y (cm)")
 
 
-def plot_arena(layout: Layout, trajectories: Sequence[np.ndarray] = (), title: str = "",
-               first_trial: int = 1) -> Figure:
+def plot_arena(
+    layout: Layout, trajectories: Sequence[np.ndarray] = (), title: str = "", first_trial: int = 1
+) -> Figure:
     """The arena (walls in their grey levels, striped walls dotted, goal green) with trajectories.
 
     ``first_trial`` numbers the legend (trajectories are trials first_trial, first_trial + 1, …).
@@ -37,7 +39,14 @@ def plot_arena(layout: Layout, trajectories: Sequence[np.ndarray] = (), title: s
     ax = fig.subplots()
     _draw_layout(ax, layout)
     for k, path in enumerate(trajectories):
-        ax.plot(path[:, 0], path[:, 1], "-", lw=1, alpha=0.8, label=f"trial {first_trial + k}" if len(trajectories) < 6 else None)
+        ax.plot(
+            path[:, 0],
+            path[:, 1],
+            "-",
+            lw=1,
+            alpha=0.8,
+            label=f"trial {first_trial + k}" if len(trajectories) < 6 else None,
+        )
         ax.plot(*path[0], "o", color="k", ms=3)
     if 0 < len(trajectories) < 6:
         ax.legend(fontsize=7, loc="lower left")
@@ -50,8 +59,7 @@ def plot_view(image: np.ndarray, responses: np.ndarray | None = None, fov_deg: f
     rows = 2 if responses is not None else 1
     fig = Figure(figsize=(9, 1.6 * rows + 0.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, 1))
-    axes[0].imshow(image, cmap="gray", vmin=0, vmax=1, aspect="auto",
-                   extent=(fov_deg / 2, -fov_deg / 2, -0.5, 0.5))
+    axes[0].imshow(image, cmap="gray", vmin=0, vmax=1, aspect="auto", extent=(fov_deg / 2, -fov_deg / 2, -0.5, 0.5))
     axes[0].set_yticks([]), axes[0].set_xlabel("azimuth relative to gaze (°)")
     axes[0].set_title("panoramic view")
     if responses is not None:
@@ -101,8 +109,16 @@ def plot_needle_map(result: NavigationResult, spacing: float = 5.0) -> Figure:
     fig = Figure(figsize=(5.5, 4.3), layout="constrained")
     ax = fig.subplots()
     _draw_layout(ax, load_layout(result.config.layout))
-    ax.quiver(points[:, 0], points[:, 1], arrows[:, 0], arrows[:, 1], angles="xy", scale_units="xy",
-              scale=1 / (0.8 * spacing), width=0.004)
+    ax.quiver(
+        points[:, 0],
+        points[:, 1],
+        arrows[:, 0],
+        arrows[:, 1],
+        angles="xy",
+        scale_units="xy",
+        scale=1 / (0.8 * spacing),
+        width=0.004,
+    )
     ax.set_title(f"greedy direction after {len(result.latencies)} trials")
     return fig
 
@@ -184,13 +200,19 @@ def animate_trial(result: NavigationResult, trial: int = -1, max_frames: int = 6
     fig = Figure(figsize=(5.5, 5.6), layout="constrained")
     top, bottom = fig.subplots(2, 1, height_ratios=[4, 1])
     _draw_layout(top, env.arena.layout)
-    trail, = top.plot([], [], "-", color="tab:red", lw=1.2)
+    (trail,) = top.plot([], [], "-", color="tab:red", lw=1.2)
     robot = Circle(path[0], env.arena.robot_radius, color="tab:red", alpha=0.8)
     top.add_patch(robot)
-    gaze, = top.plot([], [], "-", color="k", lw=2)
+    (gaze,) = top.plot([], [], "-", color="k", lw=2)
     title = top.set_title("")
-    image = bottom.imshow(env.view(), cmap="gray", vmin=0, vmax=1, aspect="auto",
-                          extent=(result.config.fov_deg / 2, -result.config.fov_deg / 2, -0.5, 0.5))
+    image = bottom.imshow(
+        env.view(),
+        cmap="gray",
+        vmin=0,
+        vmax=1,
+        aspect="auto",
+        extent=(result.config.fov_deg / 2, -result.config.fov_deg / 2, -0.5, 0.5),
+    )
     bottom.set_yticks([]), bottom.set_xlabel("azimuth relative to gaze (°)")
 
     def draw(k: int):

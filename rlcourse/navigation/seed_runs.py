@@ -6,6 +6,7 @@ rlcourse.navigation.seed_runs`` computes them from the seeds and writes :data:`S
 so the file comes out the same each time. ``rlcourse bench navigation`` computes its figures with
 :func:`run_conditions` too, so the file's medians of seeds 0–9 are the benchmark's figures (a test checks it).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,21 +26,29 @@ SEEDS = range(10)
 @dataclass(frozen=True)
 class SeedRun:
     """What the benchmark keeps of one seed's experiment (``latencies``/``shortest``: what the plots read)."""
+
     seed: int
-    latencies: np.ndarray       # (n_trials,) escape latency of each trial
-    shortest: np.ndarray        # (n_trials,) shortest path from each trial's start
-    policy_ratio: float         # latency_ratio(learn=False): the learned policy, weights frozen
-    learning_ratio: float       # latency_ratio(learn=True): going on learning
+    latencies: np.ndarray  # (n_trials,) escape latency of each trial
+    shortest: np.ndarray  # (n_trials,) shortest path from each trial's start
+    policy_ratio: float  # latency_ratio(learn=False): the learned policy, weights frozen
+    learning_ratio: float  # latency_ratio(learn=True): going on learning
     trials_to_criterion: float  # inf if never
 
 
 def summarise(result: ne.NavigationResult) -> SeedRun:
-    return SeedRun(result.seed, result.latencies, result.shortest, ne.latency_ratio(result, learn=False),
-                   ne.latency_ratio(result, learn=True), ne.trials_to_criterion(result))
+    return SeedRun(
+        result.seed,
+        result.latencies,
+        result.shortest,
+        ne.latency_ratio(result, learn=False),
+        ne.latency_ratio(result, learn=True),
+        ne.trials_to_criterion(result),
+    )
 
 
-def run_conditions(config: ne.NavigationConfig, seeds, names=ne.ABLATIONS,
-                   progress: bool = False) -> dict[str, list[SeedRun]]:
+def run_conditions(
+    config: ne.NavigationConfig, seeds, names=ne.ABLATIONS, progress: bool = False
+) -> dict[str, list[SeedRun]]:
     """{ablation name: [SeedRun per seed]} for the ablations ``names`` of ``config`` (see :func:`ne.ablation`)."""
     jobs = [(name, int(s)) for name in names for s in seeds]
     runs: dict[str, list[SeedRun]] = {name: [] for name in names}
@@ -70,8 +79,15 @@ def load(path: Path = SHIPPED) -> tuple[ne.NavigationConfig, dict[str, list[Seed
 
     def run(d: dict) -> SeedRun:
         ttc = d["trials_to_criterion"]
-        return SeedRun(d["seed"], np.array(d["latencies"]), np.array(d["shortest"]), d["policy_ratio"],
-                       d["learning_ratio"], float("inf") if ttc is None else ttc)
+        return SeedRun(
+            d["seed"],
+            np.array(d["latencies"]),
+            np.array(d["shortest"]),
+            d["policy_ratio"],
+            d["learning_ratio"],
+            float("inf") if ttc is None else ttc,
+        )
+
     return ne.NavigationConfig(**data["config"]), {name: [run(d) for d in rs] for name, rs in data["runs"].items()}
 
 

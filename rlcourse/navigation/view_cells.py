@@ -12,6 +12,7 @@ the robot stores a new view cell whenever fewer than ``min_active`` (lecture: 10
 strongly (φ_j > threshold). For a population, all shifts of all cells come from one FFT along the
 azimuth axis: c_j(s) = Σ_a F_j(a)·F(a − s) = IDFT[DFT(F_j) · conj(DFT(F))].
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -29,8 +30,8 @@ def best_rotation(view: np.ndarray, stored: np.ndarray) -> tuple[int, float]:
     view, stored = np.asarray(view, dtype=float), np.asarray(stored, dtype=float)
     n = view.shape[0]
     v, f = view.reshape(n, -1), stored.reshape(n, -1)
-    source = (np.arange(n)[None, :] - np.arange(n)[:, None]) % n      # roll(v, s)[a] = v[a − s]
-    squared = ((v[source] - f[None]) ** 2).sum(axis=(1, 2))          # (n_shifts,)
+    source = (np.arange(n)[None, :] - np.arange(n)[:, None]) % n  # roll(v, s)[a] = v[a − s]
+    squared = ((v[source] - f[None]) ** 2).sum(axis=(1, 2))  # (n_shifts,)
     shift = int(np.argmin(squared))
     return shift, float(np.sqrt(max(squared[shift], 0.0)))
 
@@ -42,7 +43,7 @@ def should_recruit(activities: np.ndarray, threshold: float, min_active: int) ->
 
 def view_cell_activity(distance: np.ndarray, sigma: float) -> np.ndarray:
     """φ = exp(−d² / 2σ²) of the (aligned) distance d between the current and a stored view."""
-    return np.exp(-np.asarray(distance) ** 2 / (2 * sigma**2))
+    return np.exp(-(np.asarray(distance) ** 2) / (2 * sigma**2))
 
 
 def signed_shift(shift: np.ndarray | int, n: int) -> np.ndarray:
@@ -66,17 +67,25 @@ class ViewCells:
     cells / the library rule (a student's functions, ex6: one ``rotation`` call per cell and view).
     """
 
-    def __init__(self, sigma: float = 0.25, threshold: float = 0.5, min_active: int = 10, align: bool = True,
-                 azimuth_step: float = 2 * np.pi / 45, max_cells: int = 5000, rotation: Callable | None = None,
-                 recruit_rule: Callable | None = None):
+    def __init__(
+        self,
+        sigma: float = 0.25,
+        threshold: float = 0.5,
+        min_active: int = 10,
+        align: bool = True,
+        azimuth_step: float = 2 * np.pi / 45,
+        max_cells: int = 5000,
+        rotation: Callable | None = None,
+        recruit_rule: Callable | None = None,
+    ):
         self.sigma, self.threshold, self.min_active, self.align = sigma, threshold, min_active, align
         self.azimuth_step, self.max_cells = azimuth_step, max_cells
         self.rotation, self.recruit_rule = rotation, recruit_rule
-        self.stored: list[np.ndarray] = []    # F_j (n_azimuth, m)
-        self.gazes: list[float] = []          # θ_j, the gaze when F_j was stored
+        self.stored: list[np.ndarray] = []  # F_j (n_azimuth, m)
+        self.gazes: list[float] = []  # θ_j, the gaze when F_j was stored
         self.positions: list[np.ndarray] = []  # where F_j was stored (for plots only; the robot never uses it)
-        self._spectra = None                  # (n_freq, capacity, m) DFT of the stored views along azimuth
-        self._norms2 = None                   # (capacity,) ‖F_j‖²
+        self._spectra = None  # (n_freq, capacity, m) DFT of the stored views along azimuth
+        self._norms2 = None  # (capacity,) ‖F_j‖²
 
     @property
     def n_cells(self) -> int:
@@ -91,7 +100,7 @@ class ViewCells:
         if self._spectra is None:
             self._spectra = np.zeros((spectrum.shape[0], 64, spectrum.shape[1]), np.complex64)
             self._norms2 = np.zeros(64, np.float32)
-        if self.n_cells == self._spectra.shape[1]:                    # grow by doubling
+        if self.n_cells == self._spectra.shape[1]:  # grow by doubling
             self._spectra = np.concatenate([self._spectra, np.zeros_like(self._spectra)], axis=1)
             self._norms2 = np.concatenate([self._norms2, np.zeros_like(self._norms2)])
         j = self.n_cells
@@ -112,10 +121,10 @@ class ViewCells:
         flat = np.asarray(features, dtype=np.float32).reshape(features.shape[0], -1)
         n_az = flat.shape[0]
         if self.align:
-            spectrum = np.conj(np.fft.rfft(flat, axis=0)).astype(np.complex64)       # (n_freq, m)
-            with _one_blas_thread():                                               # per frequency: (J, m) @ (m,)
-                cross = np.matmul(self._spectra[:, : self.n_cells], spectrum[:, :, None])[..., 0]   # (n_freq, J)
-            correlation = np.fft.irfft(cross, n=n_az, axis=0).T                    # c_j(s), (n_cells, n_az)
+            spectrum = np.conj(np.fft.rfft(flat, axis=0)).astype(np.complex64)  # (n_freq, m)
+            with _one_blas_thread():  # per frequency: (J, m) @ (m,)
+                cross = np.matmul(self._spectra[:, : self.n_cells], spectrum[:, :, None])[..., 0]  # (n_freq, J)
+            correlation = np.fft.irfft(cross, n=n_az, axis=0).T  # c_j(s), (n_cells, n_az)
         else:
             correlation = np.einsum("ak,jak->j", flat, np.asarray(self.stored).reshape(self.n_cells, n_az, -1))[:, None]
         squared = (flat**2).sum() + self._norms2[: self.n_cells, None] - 2 * correlation
@@ -135,8 +144,9 @@ class ViewCells:
         angles = np.asarray(self.gazes) - signed_shift(shift, n_az) * self.azimuth_step
         return float(np.angle(np.sum(phi * np.exp(1j * angles))) % (2 * np.pi))
 
-    def observe(self, features: np.ndarray, gaze: float = 0.0, position: np.ndarray | None = None,
-                learn: bool = True) -> np.ndarray:
+    def observe(
+        self, features: np.ndarray, gaze: float = 0.0, position: np.ndarray | None = None, learn: bool = True
+    ) -> np.ndarray:
         """Activities of the population for ``features``; recruits a new cell first if the view is not recognised."""
         phi = self.activities(features)
         recruit_rule = self.recruit_rule or should_recruit

@@ -20,6 +20,7 @@ train_x of shape (k, n), train_y of shape (k,), test_x of shape (m, n) and 0/1 p
 shape (m,). A learner whose attribute ``batched`` is True instead takes train_y of shape (B, k)
 (B labelings of the same training inputs) and returns (B, m); :func:`batched` marks one.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -53,8 +54,7 @@ def all_functions(n_bits: int) -> np.ndarray:
     n = 3: 256 functions of 8 inputs; n = 4: 65 536 functions of 16 inputs (1 MB).
     """
     if not 0 <= n_bits <= MAX_BITS:
-        raise ValueError(f"n_bits must be in 0..{MAX_BITS} (2^(2^n) functions are enumerated); "
-                         f"got {n_bits}")
+        raise ValueError(f"n_bits must be in 0..{MAX_BITS} (2^(2^n) functions are enumerated); got {n_bits}")
     n_inputs = 2**n_bits
     codes = np.arange(2**n_inputs, dtype=np.int64)
     return ((codes[:, None] >> np.arange(n_inputs)) & 1).astype(np.uint8)
@@ -70,8 +70,7 @@ def train_indices(n_bits: int, train_inputs: Sequence[int] | np.ndarray) -> np.n
     inputs = np.asarray(train_inputs)
     if inputs.ndim == 2:
         if inputs.shape[1] != n_bits or not np.isin(inputs, (0, 1)).all():
-            raise ValueError(f"bit-row training inputs must be 0/1 of shape (k, {n_bits}); "
-                             f"got shape {inputs.shape}")
+            raise ValueError(f"bit-row training inputs must be 0/1 of shape (k, {n_bits}); got shape {inputs.shape}")
         inputs = inputs.astype(np.int64) @ (1 << np.arange(n_bits - 1, -1, -1))
     if inputs.ndim > 2:
         raise ValueError(f"training inputs must be indices (k,) or bit rows (k, n); got shape {inputs.shape}")
@@ -114,8 +113,10 @@ def off_training_set_accuracy(
             raise ValueError("train_mask must be a boolean mask over all inputs, not a list of indices")
         mask = mask.astype(bool)
     if predictions.shape != targets.shape or predictions.shape[-1:] != mask.shape:
-        raise ValueError(f"predictions {predictions.shape} and targets {targets.shape} must have the "
-                         f"same shape, ending in the number of inputs of train_mask {mask.shape}")
+        raise ValueError(
+            f"predictions {predictions.shape} and targets {targets.shape} must have the "
+            f"same shape, ending in the number of inputs of train_mask {mask.shape}"
+        )
     n_test = int(np.sum(~mask))
     if n_test == 0:
         raise ValueError("every input is in the training set: there is no off-training-set input")
@@ -125,8 +126,7 @@ def off_training_set_accuracy(
         return correct / n_test
     if np.ndim(correct) == 0:
         return Fraction(int(correct), n_test)
-    return np.array([Fraction(int(c), n_test) for c in np.ravel(correct)], dtype=object).reshape(
-        np.shape(correct))
+    return np.array([Fraction(int(c), n_test) for c in np.ravel(correct)], dtype=object).reshape(np.shape(correct))
 
 
 def predictions_per_function(
@@ -244,9 +244,9 @@ def nearest_neighbour_learner(train_x: np.ndarray, train_y: np.ndarray, test_x: 
     train_y = np.atleast_2d(train_y).astype(np.int64)
     if train_y.shape[1] == 0:
         return np.zeros((train_y.shape[0], len(test_x)), dtype=np.uint8)
-    distance = _hamming(test_x, train_x)                       # (m, k)
+    distance = _hamming(test_x, train_x)  # (m, k)
     nearest = (distance == distance.min(axis=1, keepdims=True)).astype(np.int64)
-    votes_for_one = train_y @ nearest.T                        # (B, m)
+    votes_for_one = train_y @ nearest.T  # (B, m)
     return (2 * votes_for_one > nearest.sum(axis=1)).astype(np.uint8)
 
 
@@ -271,21 +271,31 @@ def mlp_learner(hidden: int = 8, steps: int = 300, lr: float = 0.05, seed: int =
         rng = np.random.default_rng(seed)
         # Inputs in {−1, +1} so that no input vector is the zero vector.
         xtr, xte = 2.0 * train_x - 1.0, 2.0 * test_x - 1.0
-        params = [np.repeat(p[None], n_nets, axis=0) for p in (
-            rng.normal(0, 1 / np.sqrt(max(n_bits, 1)), (n_bits, hidden)), np.zeros(hidden),
-            rng.normal(0, 1 / np.sqrt(hidden), hidden), np.zeros(()))]
+        params = [
+            np.repeat(p[None], n_nets, axis=0)
+            for p in (
+                rng.normal(0, 1 / np.sqrt(max(n_bits, 1)), (n_bits, hidden)),
+                np.zeros(hidden),
+                rng.normal(0, 1 / np.sqrt(hidden), hidden),
+                np.zeros(()),
+            )
+        ]
         moments = [np.zeros_like(p) for p in params]
         squares = [np.zeros_like(p) for p in params]
         beta1, beta2, eps = 0.9, 0.999, 1e-8
         n_steps = steps if train_y.shape[1] else 0  # nothing to fit without training points
         for t in range(1, n_steps + 1):
             w1, b1, w2, b2 = params
-            h = np.tanh(np.einsum("kn,bnh->bkh", xtr, w1) + b1[:, None, :])   # (B, k, hidden)
+            h = np.tanh(np.einsum("kn,bnh->bkh", xtr, w1) + b1[:, None, :])  # (B, k, hidden)
             logit = np.einsum("bkh,bh->bk", h, w2) + b2[:, None]
             g_logit = (1 / (1 + np.exp(-logit)) - train_y) / train_y.shape[1]  # ∂CE/∂logit
             g_h = g_logit[:, :, None] * w2[:, None, :] * (1 - h**2)
-            grads = [np.einsum("kn,bkh->bnh", xtr, g_h), g_h.sum(axis=1),
-                     np.einsum("bkh,bk->bh", h, g_logit), g_logit.sum(axis=1)]
+            grads = [
+                np.einsum("kn,bkh->bnh", xtr, g_h),
+                g_h.sum(axis=1),
+                np.einsum("bkh,bk->bh", h, g_logit),
+                g_logit.sum(axis=1),
+            ]
             for p, g, m, v in zip(params, grads, moments, squares):
                 m *= beta1
                 m += (1 - beta1) * g
@@ -324,7 +334,7 @@ def boundary_size(functions: np.ndarray, n_bits: int) -> np.ndarray:
     index = np.arange(2**n_bits)
     cut = np.zeros(len(functions), dtype=np.int64)
     for bit in range(n_bits):
-        lower = index[(index >> bit) & 1 == 0]          # each edge once, from its lower end
+        lower = index[(index >> bit) & 1 == 0]  # each edge once, from its lower end
         cut += np.sum(functions[:, lower] != functions[:, lower | (1 << bit)], axis=1)
     return cut
 

@@ -1,4 +1,5 @@
 """Figures of lecture part 5 (no free lunch, inductive bias); each returns a Figure."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -74,11 +75,18 @@ def plot_bias_errors(errors: Mapping[str, Mapping[str, float]]) -> Figure:
     image = ax.imshow(np.log10(table + 1e-6), cmap="viridis_r")
     for i in range(len(processes)):
         for j in range(len(biases)):
-            ax.text(j, i, f"{table[i, j]:.2g}", ha="center", va="center",
-                    color="w" if table[i, j] > np.median(table) else "k")
+            ax.text(
+                j,
+                i,
+                f"{table[i, j]:.2g}",
+                ha="center",
+                va="center",
+                color="w" if table[i, j] > np.median(table) else "k",
+            )
     ax.set_xticks(range(len(biases)), [b for b in biases])
-    ax.set_yticks(range(len(processes)), [f"{p}\n(matches {PROCESSES[p].bias})" if p in PROCESSES else p
-                                          for p in processes])
+    ax.set_yticks(
+        range(len(processes)), [f"{p}\n(matches {PROCESSES[p].bias})" if p in PROCESSES else p for p in processes]
+    )
     ax.set_xlabel("inductive bias of the fit")
     ax.set_ylabel("origin of the data")
     ax.set_title("test error (MSE) after fitting two points")
@@ -132,8 +140,10 @@ def plot_nfl_table(table: Mapping[str, Mapping[str, Fraction]], n_bits: int | No
     ax.set_xticks(range(len(subsets)), subsets)
     ax.set_ylim(0, 1)
     ax.set_ylabel("mean off-training-set accuracy")
-    ax.set_title("no free lunch: every learner averages exactly ½ over all functions"
-                 + (f" (n = {n_bits} bits)" if n_bits else ""))
+    ax.set_title(
+        "no free lunch: every learner averages exactly ½ over all functions"
+        + (f" (n = {n_bits} bits)" if n_bits else "")
+    )
     ax.legend(fontsize=8, ncols=len(learners), loc="upper center", bbox_to_anchor=(0.5, -0.12))
     return fig
 

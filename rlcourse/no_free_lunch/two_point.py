@@ -15,6 +15,7 @@ knowledge enters (1) by a regularisation learned on many similar problems (:func
 (:func:`augment`, :func:`augment_monotone`), after which all five parameters can be fitted
 (:func:`fit_weak`).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -56,9 +57,11 @@ def _two_points(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise ValueError(f"x and y must be finite; got x={x.tolist()}, y={y.tolist()}")
     if x[0] == x[1]:
-        raise ValueError(f"the two x values are equal (x={x.tolist()}): no two-parameter curve of "
-                         "this model passes through two different y at one x, and equal y leave it "
-                         "under-determined")
+        raise ValueError(
+            f"the two x values are equal (x={x.tolist()}): no two-parameter curve of "
+            "this model passes through two different y at one x, and equal y leave it "
+            "under-determined"
+        )
     return x, y
 
 
@@ -88,9 +91,11 @@ def fit_two_points(x: np.ndarray, y: np.ndarray, bias: str) -> np.ndarray:
     w = np.zeros(5)
     if bias == "exp":
         if y1 * y2 <= 0:
-            raise ValueError(f"an exponential w1·exp(−w2·x) never changes sign and is never zero: "
-                             f"it cannot pass through y={[y1, y2]} (need two targets of the same "
-                             "sign, both non-zero)")
+            raise ValueError(
+                f"an exponential w1·exp(−w2·x) never changes sign and is never zero: "
+                f"it cannot pass through y={[y1, y2]} (need two targets of the same "
+                "sign, both non-zero)"
+            )
         w[1] = np.log(y1 / y2) / (x2 - x1)
         w[0] = y1 * np.exp(w[1] * x1)
     elif bias == "line":
@@ -98,9 +103,11 @@ def fit_two_points(x: np.ndarray, y: np.ndarray, bias: str) -> np.ndarray:
         w[4] = y1 - w[3] * x1
     else:  # parabola through the origin
         if x1 == 0 or x2 == 0:
-            raise ValueError(f"a parabola through the origin has y = 0 at x = 0, so a point at "
-                             f"x = 0 gives no information about w3, w4 (x={[x1, x2]}); choose two "
-                             "non-zero x")
+            raise ValueError(
+                f"a parabola through the origin has y = 0 at x = 0, so a point at "
+                f"x = 0 gives no information about w3, w4 (x={[x1, x2]}); choose two "
+                "non-zero x"
+            )
         s1, s2 = y1 / x1, y2 / x2
         w[2] = (s2 - s1) / (x2 - x1)
         w[3] = s1 - w[2] * x1
@@ -119,9 +126,7 @@ def _assemble(w2: float, coef: np.ndarray) -> np.ndarray:
     return np.array([coef[0], w2, coef[1], coef[2], coef[3]])
 
 
-def fit_weak(
-    x: np.ndarray, y: np.ndarray, ridge: float = 1e-6, w2_grid: np.ndarray = W2_GRID
-) -> np.ndarray:
+def fit_weak(x: np.ndarray, y: np.ndarray, ridge: float = 1e-6, w2_grid: np.ndarray = W2_GRID) -> np.ndarray:
     """All five parameters by (ridge-stabilised) least squares: the weak inductive bias.
 
         J(w) = ½ Σ_n (y_n − f(x_n; w))² + ½ ρ ‖w‖²
@@ -142,13 +147,13 @@ def fit_weak(
     if ridge < 0:
         raise ValueError(f"ridge must be >= 0; got {ridge}")
     w2_grid = np.asarray(w2_grid, dtype=float)
-    design = _design(x, w2_grid)                                        # (G, N, 4)
+    design = _design(x, w2_grid)  # (G, N, 4)
     gram = np.einsum("gni,gnj->gij", design, design) + ridge * np.eye(4)
     rhs = np.einsum("gni,n->gi", design, y)
     if ridge > 0:
-        coef = np.linalg.solve(gram, rhs[..., None])[..., 0]           # (G, 4)
+        coef = np.linalg.solve(gram, rhs[..., None])[..., 0]  # (G, 4)
     else:
-        coef = np.einsum("gkn,n->gk", np.linalg.pinv(design), y)       # minimum-norm solutions
+        coef = np.einsum("gkn,n->gk", np.linalg.pinv(design), y)  # minimum-norm solutions
     residual = np.sum((np.einsum("gnk,gk->gn", design, coef) - y) ** 2, axis=1)
     objective = 0.5 * residual + 0.5 * ridge * (np.sum(coef**2, axis=1) + w2_grid**2)
     if ridge == 0:  # exact ties (two points): the smallest ‖w‖ among the best residuals
@@ -191,10 +196,10 @@ def fit_l1(
     if lam < 0:
         raise ValueError(f"lam must be >= 0; got {lam}")
     w2_grid = np.asarray(w2_grid, dtype=float)
-    design = _design(x, w2_grid)                        # (G, N, 4)
-    gram = np.einsum("gni,gnj->gij", design, design)    # (G, 4, 4)
-    rhs = np.einsum("gni,n->gi", design, y)             # (G, 4)
-    penalty = lam * mask[[0, 2, 3, 4]]                  # per linear coefficient
+    design = _design(x, w2_grid)  # (G, N, 4)
+    gram = np.einsum("gni,gnj->gij", design, design)  # (G, 4, 4)
+    rhs = np.einsum("gni,n->gi", design, y)  # (G, 4)
+    penalty = lam * mask[[0, 2, 3, 4]]  # per linear coefficient
     # Each penalised coefficient is 0, positive or negative on the optimum's face; free ones are free.
     choices = [(1.0,) if penalty[j] == 0 else (0.0, 1.0, -1.0) for j in range(4)]
     best_j = np.full(len(w2_grid), np.inf)
@@ -252,9 +257,7 @@ def augment(x: np.ndarray, y: np.ndarray, shifts: np.ndarray) -> tuple[np.ndarra
     return x_aug, y_aug
 
 
-def augment_monotone(
-    x: np.ndarray, y: np.ndarray, dx: float, drop: float
-) -> tuple[np.ndarray, np.ndarray]:
+def augment_monotone(x: np.ndarray, y: np.ndarray, dx: float, drop: float) -> tuple[np.ndarray, np.ndarray]:
     """Pseudo-points that say 'y only goes down': (x − dx, y + drop) and (x + dx, y − drop) per point.
 
     The lecture's second augmentation (orange points): we do not know the curve, but we believe it
@@ -304,12 +307,13 @@ class Process:
 
 # y in [0.3, 2] over x in [0, 4] for all three, so every strong bias can fit every pair of points.
 PROCESSES: dict[str, Process] = {
-    "decay": Process("decay", (2.0, 0.7, 0.0, 0.0, 0.0), "exp",
-                     "radioactive decay: N(t) = N0·exp(−t/τ), N0 = 2, 1/τ = 0.7"),
-    "line": Process("line", (0.0, 0.0, 0.0, -0.4, 2.0), "line",
-                    "uniform motion: position = 2 − 0.4·t"),
-    "projectile": Process("projectile", (0.0, 0.0, -0.5, 2.0, 0.0), "parabola",
-                          "a bullet fired from the origin: height = 2·x − 0.5·x²"),
+    "decay": Process(
+        "decay", (2.0, 0.7, 0.0, 0.0, 0.0), "exp", "radioactive decay: N(t) = N0·exp(−t/τ), N0 = 2, 1/τ = 0.7"
+    ),
+    "line": Process("line", (0.0, 0.0, 0.0, -0.4, 2.0), "line", "uniform motion: position = 2 − 0.4·t"),
+    "projectile": Process(
+        "projectile", (0.0, 0.0, -0.5, 2.0, 0.0), "parabola", "a bullet fired from the origin: height = 2·x − 0.5·x²"
+    ),
 }
 
 
@@ -400,6 +404,10 @@ def opening_datasets(seed: int = 0, n_points: int = 25) -> dict[str, dict]:
 
     return {
         "A": {"x": x_a, "y": rule_a(x_a), "rule": "y = sin(2π·9·x), no noise", "truth": rule_a},
-        "B": {"x": x_b, "y": rule_b(x_b) + 0.05 * rng.standard_normal(n_points),
-              "rule": "y = 0.3 + 0.5·x + noise (σ = 0.05)", "truth": rule_b},
+        "B": {
+            "x": x_b,
+            "y": rule_b(x_b) + 0.05 * rng.standard_normal(n_points),
+            "rule": "y = 0.3 + 0.5·x + noise (σ = 0.05)",
+            "truth": rule_b,
+        },
     }

@@ -22,6 +22,7 @@ A2 → C (then reward 0), each with probability ½, everything else deterministi
 
 The environments are :class:`~rlcourse.semi_gradient.finite_mdp.FiniteMDPEnv` s (A-split's and Baird's kind).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -48,13 +49,19 @@ class ASplitEnv(FiniteMDPEnv):
 
     def __init__(self):
         p = np.zeros((1, 4, 4))
-        p[0, 0, 1] = p[0, 0, 2] = 0.5          # A → B or C
+        p[0, 0, 1] = p[0, 0, 2] = 0.5  # A → B or C
         p[0, 1, 3] = p[0, 2, 3] = p[0, 3, 3] = 1.0
         r = np.zeros((1, 4, 4))
-        r[0, 1, 3] = 1.0                        # B → T pays 1
-        super().__init__(p, r, start=[1, 0, 0, 0], terminal=[False, False, False, True],
-                         observation_of_state=[0, 1, 2, 3], features=_one_hot_features(4, [3]),
-                         state_names=["A", "B", "C", "T"])
+        r[0, 1, 3] = 1.0  # B → T pays 1
+        super().__init__(
+            p,
+            r,
+            start=[1, 0, 0, 0],
+            terminal=[False, False, False, True],
+            observation_of_state=[0, 1, 2, 3],
+            features=_one_hot_features(4, [3]),
+            state_names=["A", "B", "C", "T"],
+        )
 
 
 class APresplitEnv(FiniteMDPEnv):
@@ -66,16 +73,22 @@ class APresplitEnv(FiniteMDPEnv):
 
     def __init__(self, aliased: bool = True):
         p = np.zeros((1, 5, 5))
-        p[0, 0, 2] = p[0, 1, 3] = 1.0           # A1 → B, A2 → C
+        p[0, 0, 2] = p[0, 1, 3] = 1.0  # A1 → B, A2 → C
         p[0, 2, 4] = p[0, 3, 4] = p[0, 4, 4] = 1.0
         r = np.zeros((1, 5, 5))
         r[0, 2, 4] = 1.0
         obs = [0, 0, 1, 2, 3] if aliased else [0, 1, 2, 3, 4]
         n_obs = max(obs) + 1
         self.aliased = aliased
-        super().__init__(p, r, start=[0.5, 0.5, 0, 0, 0], terminal=[False] * 4 + [True],
-                         observation_of_state=obs, features=_one_hot_features(n_obs, [n_obs - 1]),
-                         state_names=["A1", "A2", "B", "C", "T"])
+        super().__init__(
+            p,
+            r,
+            start=[0.5, 0.5, 0, 0, 0],
+            terminal=[False] * 4 + [True],
+            observation_of_state=obs,
+            features=_one_hot_features(n_obs, [n_obs - 1]),
+            state_names=["A1", "A2", "B", "C", "T"],
+        )
 
 
 def run_td(
@@ -115,7 +128,7 @@ def run_td(
 
 def tail_average(trajectory: np.ndarray, fraction: float = 0.5) -> np.ndarray:
     """Polyak average of the last ``fraction`` of a trajectory: the fixed point that constant-α noise hides."""
-    return trajectory[int(len(trajectory) * (1 - fraction)):].mean(axis=0)
+    return trajectory[int(len(trajectory) * (1 - fraction)) :].mean(axis=0)
 
 
 def fixed_points(env: FiniteMDPEnv, gamma: float = GAMMA) -> dict[str, np.ndarray]:

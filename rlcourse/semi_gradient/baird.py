@@ -17,6 +17,7 @@ error, since π is deterministic) converges too.
 
 Indices are 0-based in code: upper states 0..5, lower state 6; weights w[0..7] are S&B's w_1..w_8.
 """
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -31,9 +32,9 @@ GAMMA = 0.99
 ALPHA = 0.01
 W0 = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 10.0, 1.0])
 P_SOLID = 1.0 / 7.0
-BEHAVIOUR = np.tile([1.0 - P_SOLID, P_SOLID], (N_STATES, 1))   # b(a|s), shape (7, 2)
-TARGET = np.tile([0.0, 1.0], (N_STATES, 1))                     # π(a|s): always solid
-UNIFORM = np.full(N_STATES, 1.0 / N_STATES)                     # b's state distribution (and start)
+BEHAVIOUR = np.tile([1.0 - P_SOLID, P_SOLID], (N_STATES, 1))  # b(a|s), shape (7, 2)
+TARGET = np.tile([0.0, 1.0], (N_STATES, 1))  # π(a|s): always solid
+UNIFORM = np.full(N_STATES, 1.0 / N_STATES)  # b's state distribution (and start)
 
 
 def baird_features() -> np.ndarray:
@@ -56,9 +57,15 @@ class BairdEnv(FiniteMDPEnv):
         p = np.zeros((2, N_STATES, N_STATES))
         p[DASHED, :, :6] = 1.0 / 6.0
         p[SOLID, :, LOWER] = 1.0
-        super().__init__(p, np.zeros_like(p), start=UNIFORM, terminal=np.zeros(N_STATES, dtype=bool),
-                         observation_of_state=np.arange(N_STATES), features=baird_features(),
-                         state_names=[f"s{i + 1}" for i in range(N_STATES)])
+        super().__init__(
+            p,
+            np.zeros_like(p),
+            start=UNIFORM,
+            terminal=np.zeros(N_STATES, dtype=bool),
+            observation_of_state=np.arange(N_STATES),
+            features=baird_features(),
+            state_names=[f"s{i + 1}" for i in range(N_STATES)],
+        )
 
 
 def run_off_policy_td(

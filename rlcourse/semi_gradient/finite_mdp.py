@@ -4,6 +4,7 @@
 ones); :func:`linear_mrp` turns one, under a policy, into the :class:`~rlcourse.semi_gradient.gradients.LinearMRP`
 whose expected semi- and full-gradient updates the lecture compares.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -89,7 +90,7 @@ def linear_mrp(
     n_actions, n_states, _ = env.transitions.shape
     if policy is None:
         policy = np.eye(n_actions)[np.zeros(n_states, dtype=int)]
-    joint = policy.T[:, :, None] * env.transitions                     # π(a|s) P(s'|s,a)
+    joint = policy.T[:, :, None] * env.transitions  # π(a|s) P(s'|s,a)
     p = joint.sum(axis=0)
     r = np.divide((joint * env.rewards).sum(axis=0), p, out=np.zeros_like(p), where=p > 0)
     if weighting is None:

@@ -22,6 +22,7 @@ the fixed points of the three rules can be solved for exactly (:func:`fixed_poin
 * ``"full"``    — naive residual gradient:       minimises E[δ²]              (Sutton & Barto §11.5);
 * ``"bellman"`` — residual gradient with double sampling: minimises E[(E[δ | s])²], the Bellman error.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -156,8 +157,9 @@ def autograd_gradient(
     return w.grad.numpy().copy()
 
 
-def linear_q_pair(w: torch.Tensor, phi: np.ndarray, action, phi_next: np.ndarray,
-                  action_next) -> tuple[torch.Tensor, torch.Tensor]:
+def linear_q_pair(
+    w: torch.Tensor, phi: np.ndarray, action, phi_next: np.ndarray, action_next
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Q(s, a | w) = w_a · φ(s) and Q(s', a' | w) = w_a' · φ(s') as float64 tensors in the graph of ``w``:
     for one transition (``action`` an int, φ of shape (J,)) or a batch (actions (N,), φ (N, J))."""
     import torch
@@ -249,8 +251,8 @@ def expected_gradient(mrp: LinearMRP, w: np.ndarray, kind: GradientKind = "semi"
     bellman: g =  Σ_s d(s) δ̄(s) (γ Σ_s' P x(s') − x(s)),  δ̄(s) = Σ_s' P δ(s,s')   = ∇ ½ E_d[δ̄²]
     """
     x, p, d, gamma = mrp.features, mrp.transitions, mrp.weighting, mrp.gamma
-    pd = p * mrp.td_errors(w)                      # P(s,s') δ(s,s')
-    mean_delta = pd.sum(axis=1)                    # δ̄(s)
+    pd = p * mrp.td_errors(w)  # P(s,s') δ(s,s')
+    mean_delta = pd.sum(axis=1)  # δ̄(s)
     if kind == "semi":
         return -x.T @ (d * mean_delta)
     if kind == "full":
@@ -284,7 +286,7 @@ def fixed_point(mrp: LinearMRP, kind: GradientKind = "semi") -> np.ndarray:
         a = x.T @ (d[:, None] * (x - gamma * p @ x))
         return np.linalg.lstsq(a, x.T @ (d * r_bar), rcond=None)[0]
     if kind == "full":
-        weight = np.sqrt(d[:, None] * p).reshape(-1)               # one row per (s, s')
+        weight = np.sqrt(d[:, None] * p).reshape(-1)  # one row per (s, s')
         design = (gamma * x[None, :, :] - x[:, None, :]).reshape(-1, x.shape[1])
         return np.linalg.lstsq(weight[:, None] * design, -weight * mrp.rewards.reshape(-1), rcond=None)[0]
     if kind == "bellman":

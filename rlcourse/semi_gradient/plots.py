@@ -1,4 +1,5 @@
 """Figures of lecture part 2 (semi-gradient vs full gradient). Each function returns a Figure."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -54,9 +55,12 @@ def plot_tabular_limit(result: TabularLimit) -> Figure:
     ax.axhline(result.full_limit, color="gray", lw=0.8, label="α γ max|δ| (full gradient's limit)")
     ax.axhline(1e-9, color="k", lw=0.6, ls="--", label="1e-9")
     ax.invert_xaxis()
-    ax.set(xlabel="RBF width σ (in units of the state spacing)  →  sharper",
-           ylabel="max |Q after FA step − Q after SARSA step|",
-           title="Tabular limit: semi-gradient → SARSA, full gradient does not", ylim=(_FLOOR / 2, None))
+    ax.set(
+        xlabel="RBF width σ (in units of the state spacing)  →  sharper",
+        ylabel="max |Q after FA step − Q after SARSA step|",
+        title="Tabular limit: semi-gradient → SARSA, full gradient does not",
+        ylim=(_FLOOR / 2, None),
+    )
     ax.legend(fontsize=8, loc="lower left")
     return fig
 

@@ -12,6 +12,7 @@ Gaussian features φ_j(s) = exp(−½ ((s − s_j)/σ)²) centred on the states 
 :func:`tabular_limit_gaps` measures max |Q_after(FA update) − Q_after(tabular SARSA)| over random
 transitions for a range of widths, starting each time from the same Q-table the features induce.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -103,11 +104,12 @@ def update_gaps(
     same restricted to row a (the values of the action taken). The gradient functions are pluggable
     (same signature as :func:`rlcourse.semi_gradient.gradients.semi_gradient`), e.g. a student's.
     """
-    q_before = q_values(weights, features).T                 # (n_actions, n_states)
+    q_before = q_values(weights, features).T  # (n_actions, n_states)
     gaps = {key: np.empty(len(transitions)) for key in ("semi", "full", "semi_row", "full_row")}
     for t in range(len(transitions)):
-        s, a, s2, a2 = (int(v[t]) for v in (transitions.state, transitions.action,
-                                             transitions.state_next, transitions.action_next))
+        s, a, s2, a2 = (
+            int(v[t]) for v in (transitions.state, transitions.action, transitions.state_next, transitions.action_next)
+        )
         r, done = float(transitions.reward[t]), bool(transitions.terminated[t])
         q_sarsa = tabular_sarsa_update(q_before, s, a, r, s2, a2, done, alpha, gamma)
         for name, gradient in (("semi", semi_gradient_fn), ("full", full_gradient_fn)):
@@ -157,13 +159,18 @@ def tabular_limit_gaps(
     weights = rng.standard_normal((n_actions, n_states))
     transitions = random_transitions(n_transitions, n_states, n_actions, rng, p_terminal)
     same = transitions.action == transitions.action_next
-    per_width = [update_gaps(weights, chain_features(n_states, w), transitions, alpha, gamma,
-                             semi_gradient_fn, full_gradient_fn) for w in widths]
+    per_width = [
+        update_gaps(weights, chain_features(n_states, w), transitions, alpha, gamma, semi_gradient_fn, full_gradient_fn)
+        for w in widths
+    ]
 
     # the limit σ → 0: Φ = I, W is the table, δ is the tabular TD error
     live = ~transitions.terminated
-    delta = (transitions.reward + gamma * weights[transitions.action_next, transitions.state_next]
-             - weights[transitions.action, transitions.state])
+    delta = (
+        transitions.reward
+        + gamma * weights[transitions.action_next, transitions.state_next]
+        - weights[transitions.action, transitions.state]
+    )
     return TabularLimit(
         widths=widths,
         semi=np.array([g["semi"].max() for g in per_width]),

@@ -1,0 +1,275 @@
+"""Tests of the CarRacing agents: DDPG (ddpg.py), the pixel DQN (pixel_dqn.py) and the genetic algorithm (genetic.py)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium.wrappers import FrameStackObservation
+
+import rlcourse.envs  # noqa: F401  (registers rlcourse/CarRacingFast-v0)
+from rlcourse.car_racing import Crop, DiscreteActions, FrameSkip, Grayscale
+from rlcourse.car_racing.ddpg import (
+    ContinuousReplayBuffer,
+    DDPGConfig,
+    OrnsteinUhlenbeckNoise,
+    actor_loss,
+    critic_target,
+    ddpg_update,
+    make_agent,
+    train_ddpg,
+)
+from rlcourse.car_racing.pixel_dqn import FrameReplay, PixelDQNConfig, PixelQNetwork, train_pixel_dqn, training_log
+from rlcourse.dqn.core import dqn_loss, polyak_update
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+
+def t(*values) -> torch.Tensor:
+    return torch.tensor(values, dtype=torch.float32)
+
+
+# --------------------------------------------------------------------------------------------
+# DDPG
+# --------------------------------------------------------------------------------------------
+def test_critic_target_on_hand_computed_values():
+    # μ'(s') = 2 s', Q'(s', a) = s' a: y = r + γ (1 − d) · 2 s'²
+    y = critic_target(lambda s: 2 * s, lambda s, a: (s * a).sum(-1), t(1.0, 2.0), t([1.0], [3.0]), t(0.0, 1.0), 0.5)
+    torch.testing.assert_close(y, t(2.0, 2.0))  # 1 + 0.5·2; 2 + 0 (terminal: no bootstrap; 2 + 9 if it did)
+
+
+def test_critic_target_carries_no_gradient():
+    target_actor = torch.nn.Linear(1, 1)
+    y = critic_target(target_actor, lambda s, a: (s + a).sum(-1), t(0.0), t([1.0]), t(0.0), 1.0)
+    assert not y.requires_grad  # a regression target: no gradient into μ' (or Q')
+
+
+def test_actor_loss_on_hand_computed_values_and_gradient_direction():
+    # μ(s) = s + 1, Q(s, a) = a² − s: Q(1, 2) = 3, Q(2, 3) = 7, loss = −5 (a sign error gives +5)
+    loss = actor_loss(lambda s: s + 1, lambda s, a: (a**2 - s).sum(-1), t([1.0], [2.0]))
+    torch.testing.assert_close(loss, torch.tensor(-5.0))
+    # descent on the loss moves μ uphill on Q: here Q(s, a) = −(a − 3)², so μ's bias must move towards 3
+    actor = torch.nn.Linear(1, 1)
+    with torch.no_grad():
+        actor.weight.zero_()
+        actor.bias.zero_()
+    actor_loss(actor, lambda s, a: -((a - 3) ** 2).sum(-1), t([1.0])).backward()
+    assert actor.bias.grad.item() < 0  # −∂Q/∂b = 2 (b − 3) = −6
+
+
+def test_soft_update_moves_the_target_by_tau():
+    target, online = torch.nn.Linear(2, 1), torch.nn.Linear(2, 1)
+    with torch.no_grad():
+        for p in target.parameters():
+            p.fill_(1.0)
+        for p in online.parameters():
+            p.fill_(3.0)
+    polyak_update(target, online, 0.25)
+    for p in target.parameters():
+        torch.testing.assert_close(p, torch.full_like(p, 1.5))  # (1 − τ) 1 + τ 3; the thesis' reading gives 2.5
+
+
+def test_ornstein_uhlenbeck_noise_follows_its_recursion_and_resets():
+    noise = OrnsteinUhlenbeckNoise(np.array([0.2, 0.4]), 0.15, np.random.default_rng(3))
+    eps = np.random.default_rng(3).standard_normal((3, 2))
+    x = np.zeros(2)
+    for e in eps:
+        x = x - 0.15 * x + np.array([0.2, 0.4]) * e
+        np.testing.assert_allclose(noise(), x)
+    noise.reset()
+    np.testing.assert_array_equal(noise.state, 0.0)
+
+
+def test_continuous_replay_holds_action_vectors():
+    buffer = ContinuousReplayBuffer(4, 3, 2, seed=0)
+    for i in range(6):
+        buffer.push(np.full(3, i), np.array([i + 0.25, -i]), float(i), np.full(3, i + 1), False)
+    assert len(buffer) == 4
+    batch = buffer.sample(16)
+    np.testing.assert_array_equal(batch["action"][:, 0], batch["reward"] + 0.25)  # the vector, not an index
+    np.testing.assert_array_equal(batch["action"][:, 1], -batch["reward"])
+    assert batch["action"].dtype == np.float32
+
+
+def _ddpg_batch(rng: np.random.Generator, n: int = 32) -> dict[str, torch.Tensor]:
+    arrays = {
+        "obs": rng.normal(size=(n, 3)),
+        "action": rng.uniform(-2, 2, (n, 1)),
+        "reward": rng.normal(size=n),
+        "next_obs": rng.normal(size=(n, 3)),
+        "terminated": (rng.random(n) < 0.2).astype(float),
+    }
+    return {k: torch.as_tensor(v, dtype=torch.float32) for k, v in arrays.items()}
+
+
+def test_ddpg_update_steps_both_networks_and_soft_updates_both_targets():
+    agent = make_agent(3, np.array([-2.0]), np.array([2.0]), DDPGConfig(), seed=0)
+    before = {
+        name: [p.detach().clone() for p in getattr(agent, name).parameters()]
+        for name in ("actor", "critic", "target_actor", "target_critic")
+    }
+    ddpg_update(agent, _ddpg_batch(np.random.default_rng(0)), gamma=0.9, tau=0.1)
+    for net in ("actor", "critic"):
+        new = list(getattr(agent, net).parameters())
+        assert all(not torch.equal(a, b) for a, b in zip(before[net], new)), f"{net} did not step"
+        for old_t, t_new, p in zip(before[f"target_{net}"], getattr(agent, f"target_{net}").parameters(), new):
+            torch.testing.assert_close(t_new, 0.9 * old_t + 0.1 * p)
+
+
+def test_ddpg_update_fits_the_critic_to_its_target():
+    agent = make_agent(3, np.array([-2.0]), np.array([2.0]), DDPGConfig(critic_lr=1e-2), seed=1)
+    batch = _ddpg_batch(np.random.default_rng(1))
+    losses = [ddpg_update(agent, batch, gamma=0.0, tau=0.0)[0] for _ in range(100)]  # γ = 0: y = r, fixed
+    assert losses[-1] < 0.2 * losses[0]
+
+
+TINY_DDPG = DDPGConfig(total_steps=300, learning_starts=100, eval_every=300, eval_episodes=2, batch_size=32)
+
+
+def test_train_ddpg_is_reproducible_from_its_seed():
+    a, b, c = (train_ddpg(TINY_DDPG, seed, progress=False) for seed in (0, 0, 1))
+    np.testing.assert_array_equal(a.eval_returns, b.eval_returns)
+    np.testing.assert_array_equal(a.episode_returns, b.episode_returns)
+    for p, q in zip(a.agent.actor.parameters(), b.agent.actor.parameters()):
+        assert torch.equal(p, q)
+    assert not np.array_equal(a.episode_returns, c.episode_returns)
+    assert len(a.episode_returns) == 1 and a.eval_steps.tolist() == [300]  # Pendulum's episodes are 200 steps
+
+
+# --------------------------------------------------------------------------------------------
+# Pixel DQN
+# --------------------------------------------------------------------------------------------
+def car_racing_pixels(max_episode_steps: int = 100) -> gym.Env:
+    """The wrapped CarRacing of the report: 5 actions, frame skip 4, gray, 84 × 84 crop, 4 frames stacked."""
+    env = gym.make("rlcourse/CarRacingFast-v0", max_episode_steps=max_episode_steps)
+    return FrameStackObservation(Crop(Grayscale(FrameSkip(DiscreteActions(env), 4))), 4)
+
+
+@pytest.mark.parametrize("convs", ["two", "three"])
+def test_pixel_q_network_output_shape(convs):
+    net = PixelQNetwork(5, (4, 84, 84), convs)
+    obs = torch.randint(0, 256, (3, 4, 84, 84), dtype=torch.uint8)
+    assert net(obs).shape == (3, 5)
+
+
+def test_dropout_drops_units_in_training_only():
+    torch.manual_seed(0)
+    net = PixelQNetwork(5, (4, 84, 84), "two", dropout=0.5)
+    plain = PixelQNetwork(5, (4, 84, 84), "two", dropout=0.0)
+    plain.load_state_dict(net.state_dict())
+    obs = torch.randint(0, 256, (8, 4, 84, 84), dtype=torch.uint8)
+    net.eval()
+    torch.testing.assert_close(net(obs), plain(obs))  # eval: no unit dropped, no rescaling
+    net.train()
+    assert not torch.allclose(net(obs), net(obs))  # a new mask per call
+    units = net.features[:5](obs.float() / 255)  # conv, relu, conv, relu, dropout
+    kept = net.features[:4](obs.float() / 255)
+    alive = kept > 0
+    dropped = (units[alive] == 0).float().mean().item()
+    assert 0.45 < dropped < 0.55
+    torch.testing.assert_close(units[alive & (units > 0)], 2 * kept[alive & (units > 0)])  # inverted dropout 1/(1−p)
+
+
+def _stacks(frames: np.ndarray, k: int) -> list[np.ndarray]:
+    """FrameStackObservation's stacks over a frame sequence, padded with the first frame."""
+    padded = np.concatenate([np.repeat(frames[:1], k - 1, axis=0), frames])
+    return [padded[i : i + k] for i in range(len(frames))]
+
+
+def test_frame_replay_gives_back_the_stacks_it_was_given():
+    rng = np.random.default_rng(0)
+    buffer, pushed = FrameReplay(capacity=40, frame_shape=(2, 3), stack=4, seed=1), []
+    for length in (7, 12, 5, 9, 11):  # episodes; capacity < all frames: the oldest are overwritten
+        stacks = _stacks(rng.integers(0, 256, (length + 1, 2, 3), dtype=np.uint8), 4)
+        for i in range(length):
+            transition = (stacks[i], int(rng.integers(5)), float(rng.normal()), stacks[i + 1], i == length - 1)
+            buffer.push(*transition)
+            pushed.append(transition)
+    assert len(buffer) <= 40 - 4
+    batch = buffer.sample(200)
+    held = pushed[-len(buffer) :]
+    for j in range(200):
+        match = [p for p in held if np.float32(p[2]) == batch["reward"][j]]
+        assert len(match) == 1
+        obs, action, _, next_obs, terminated = match[0]
+        np.testing.assert_array_equal(batch["obs"][j], obs)
+        np.testing.assert_array_equal(batch["next_obs"][j], next_obs)
+        assert batch["action"][j] == action and batch["terminated"][j] == terminated
+    assert len({float(r) for r in batch["reward"]}) > len(held) // 2  # the sample spreads over what is held
+
+
+def test_frame_replay_refuses_observations_that_are_not_frame_stacks():
+    buffer = FrameReplay(10, (2, 2), 2, seed=0)
+    obs = np.zeros((2, 2, 2), np.uint8)
+    with pytest.raises(ValueError, match="shifted by one frame"):
+        buffer.push(obs, 0, 0.0, np.ones((2, 2, 2), np.uint8), False)
+
+
+def test_a_network_step_on_real_frames_lowers_the_loss_on_its_batch():
+    env, rng = car_racing_pixels(), np.random.default_rng(0)
+    buffer = FrameReplay(500, (84, 84), 4, seed=0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(64):
+        action = int(rng.integers(5))
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        buffer.push(obs, action, float(reward), next_obs, terminated)
+        obs = next_obs
+    env.close()
+    torch.manual_seed(0)
+    q_net, target_net = PixelQNetwork(5, convs="two"), PixelQNetwork(5, convs="two")
+    target_net.load_state_dict(q_net.state_dict())
+    batch = {k: torch.from_numpy(v) for k, v in buffer.sample(32).items()}
+    assert batch["obs"].dtype == torch.uint8
+    optimizer = torch.optim.Adam(q_net.parameters(), lr=1e-3)
+    before = dqn_loss(q_net, target_net, batch, 0.99, double=True, huber=True)
+    optimizer.zero_grad()
+    before.backward()
+    optimizer.step()
+    assert dqn_loss(q_net, target_net, batch, 0.99, double=True, huber=True) < before
+
+
+SMOKE = PixelDQNConfig(
+    total_steps=200,
+    convs="two",
+    dropout=0.3,
+    learning_starts=50,
+    eps_duration=150,
+    buffer_capacity=300,
+    double=True,
+    log_every=50,
+)
+
+
+def test_pixel_dqn_smoke_loop_on_car_racing():
+    result = train_pixel_dqn(SMOKE, 0, car_racing_pixels, progress=False)
+    assert result.steps == 200
+    assert len(result.episode_returns) >= 7 and np.isfinite(result.episode_returns).all()  # 25-step episodes
+    # the first update is at step 52 (learning_starts 50, every 4 steps): the first average is logged at 100
+    assert result.loss_steps.tolist() == [100, 150, 200] and np.isfinite(result.losses).all()
+    record = training_log(result, "train_pixel_dqn(SMOKE, 0, car_racing_pixels)", "CarRacingFast-v0", frame_skip=4)
+    assert "800 env frames" in record and "| 180–200 |" in record
+
+
+def test_pixel_dqn_resumed_run_equals_the_run_never_stopped(tmp_path):
+    config = SMOKE.with_(total_steps=150, tau=1.0, target_update_every=40, double=False)
+    whole = train_pixel_dqn(config, 3, car_racing_pixels, progress=False)
+    again = train_pixel_dqn(config, 3, car_racing_pixels, progress=False)
+    path = tmp_path / "run.pt"
+    first = train_pixel_dqn(
+        config, 3, car_racing_pixels, checkpoint=path, checkpoint_every=50, pause_at=60, progress=False
+    )
+    assert first.steps < config.total_steps
+    resumed = train_pixel_dqn(
+        config, 3, car_racing_pixels, checkpoint=path, checkpoint_every=50, resume=True, progress=False
+    )
+    other_seed = train_pixel_dqn(config, 4, car_racing_pixels, progress=False)
+    for run in (again, resumed):
+        assert run.steps == whole.steps
+        np.testing.assert_array_equal(run.episode_returns, whole.episode_returns)
+        np.testing.assert_array_equal(run.losses, whole.losses)
+        for p, q in zip(run.q_net.state_dict().values(), whole.q_net.state_dict().values()):
+            assert torch.equal(p, q)
+    assert not np.array_equal(other_seed.episode_returns, whole.episode_returns)
+    with pytest.raises(ValueError, match="another run"):
+        train_pixel_dqn(config.with_(lr=1e-3), 3, car_racing_pixels, checkpoint=path, resume=True, progress=False)

@@ -20,6 +20,17 @@ from rlcourse.car_racing.ddpg import (
     make_agent,
     train_ddpg,
 )
+from rlcourse.car_racing.genetic import (
+    GAConfig,
+    evaluate_population,
+    mutate,
+    n_weights,
+    next_generation,
+    policy_actions,
+    select_parents,
+    train_genetic,
+    uniform_crossover,
+)
 from rlcourse.car_racing.pixel_dqn import FrameReplay, PixelDQNConfig, PixelQNetwork, train_pixel_dqn, training_log
 from rlcourse.dqn.core import dqn_loss, polyak_update
 
@@ -273,3 +284,56 @@ def test_pixel_dqn_resumed_run_equals_the_run_never_stopped(tmp_path):
     assert not np.array_equal(other_seed.episode_returns, whole.episode_returns)
     with pytest.raises(ValueError, match="another run"):
         train_pixel_dqn(config.with_(lr=1e-3), 3, car_racing_pixels, checkpoint=path, resume=True, progress=False)
+
+
+# --------------------------------------------------------------------------------------------
+# Genetic algorithm
+# --------------------------------------------------------------------------------------------
+def test_select_parents_takes_the_fittest_first():
+    np.testing.assert_array_equal(select_parents(np.array([3.0, 9.0, 1.0, 9.0, 5.0]), 3), [1, 3, 4])  # tie: index
+
+
+def test_next_generation_keeps_the_elites_and_breeds_only_from_the_parents():
+    # individual i has weights 10 i + k at position k: every child weight tells which individual it came from
+    population = 10.0 * np.arange(12)[:, None] + np.arange(6)
+    fitness = np.array([5, 1, 7, 3, 9, 0, 2, 8, 4, 6, 1, 2], dtype=float)  # the best four: 4, 7, 2, 9
+    config = GAConfig(n_elite=2, n_parents=4, mutation_rate=0.0, crossover_rate=1.0)
+    new = next_generation(population, fitness, config, np.random.default_rng(0))
+    assert new.shape == population.shape
+    np.testing.assert_array_equal(new[:2], population[[4, 7]])  # elitism: the best two, unchanged, best first
+    origin = (new[2:] - np.arange(6)) / 10
+    assert set(np.unique(origin)) <= {4, 7, 2, 9}
+    assert len(np.unique(origin)) == 4 and any(len(set(row)) > 1 for row in origin)  # crossover mixes parents
+
+
+def test_uniform_crossover_and_mutation_rates():
+    rng = np.random.default_rng(0)
+    a, b = np.zeros(10_000), np.ones(10_000)
+    np.testing.assert_array_equal(uniform_crossover(a, b, 1.0, rng), a)
+    assert abs(uniform_crossover(a, b, 0.8, rng).mean() - 0.2) < 0.02  # 80 % from the first parent
+    np.testing.assert_array_equal(mutate(a, 0.0, 1.0, rng), a)
+    mutated = mutate(a, 0.4, 0.5, rng)
+    assert abs((mutated != 0).mean() - 0.4) < 0.02 and abs(mutated[mutated != 0].std() - 0.5) < 0.03
+
+
+def test_policy_actions_on_hand_computed_weights():
+    # obs_dim 2, hidden 1, 2 actions: h = tanh(s_0 − s_1), logits (h, −h)
+    theta = np.array([[1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 0.0]] * 2)
+    assert n_weights(2, 1, 2) == theta.shape[1]
+    np.testing.assert_array_equal(policy_actions(theta, np.array([[2.0, 1.0], [1.0, 2.0]]), 1, 2), [0, 1])
+
+
+def test_fitness_compares_individuals_on_the_same_episodes():
+    same = np.repeat(np.random.default_rng(0).normal(size=(1, n_weights(4, 8, 2))), 3, axis=0)
+    fitness = evaluate_population(same, GAConfig(episodes=2), seed=5)
+    assert fitness[0] == fitness[1] == fitness[2]
+
+
+def test_train_genetic_is_reproducible_and_solves_cartpole():
+    quick = GAConfig(generations=3)
+    a, b, c = (train_genetic(quick, seed, progress=False) for seed in (0, 0, 1))
+    np.testing.assert_array_equal(a.best_fitness, b.best_fitness)
+    np.testing.assert_array_equal(a.best_theta, b.best_theta)
+    assert not np.array_equal(a.best_theta, c.best_theta)
+    solved = train_genetic(GAConfig(generations=12), 3, progress=False)  # seed 3 reaches 500 in generation 10
+    assert solved.best_fitness.max() == 500.0

@@ -33,8 +33,10 @@ from rlcourse.dqn.core import QNetwork, ReplayBuffer, polyak_update
 class DDPGConfig:
     """Hyperparameters; the defaults are the Pendulum-v1 configuration of the benchmark.
 
-    rl-zoo's Pendulum-v1 DDPG (γ 0.98, lr 1e-3, Gaussian noise σ = 0.1, one gradient step per env step, τ 0.005,
-    batch 256) with 64-64 networks instead of 400-300 (a few times less compute).
+    rl-zoo's Pendulum DDPG (hyperparams/ddpg.yml: γ 0.98, lr 1e-3, Gaussian noise σ = 0.1, buffer 200 000; τ 0.005
+    and batch 256, which the file does not set) with three changes: 64-64 networks instead of 400-300 (a few times
+    less compute), updates from step 1 000 instead of 10 000, and one update after every step instead of an
+    episode's worth after every episode (the same number of updates).
     """
 
     env_id: str = "Pendulum-v1"

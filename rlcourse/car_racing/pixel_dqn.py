@@ -75,6 +75,8 @@ class FrameReplay:
     """
 
     def __init__(self, capacity: int, frame_shape: tuple[int, ...], stack: int, seed: int | None = None):
+        if capacity <= stack:
+            raise ValueError(f"a transition needs stack + 1 = {stack + 1} frames; capacity {capacity} holds fewer")
         self.capacity, self.stack = int(capacity), int(stack)
         self.frames = np.zeros((self.capacity, *frame_shape), dtype=np.uint8)
         self.next_end = np.zeros(self.capacity, dtype=np.int64)  # absolute index of s' newest frame
@@ -106,12 +108,8 @@ class FrameReplay:
                 self._append(frame)
         self._append(next_obs[-1])
         i = self.n_pushed % self.capacity
-        self.next_end[i], self.action[i], self.reward[i], self.terminated[i] = (
-            self.n_frames - 1,
-            action,
-            reward,
-            terminated,
-        )
+        self.next_end[i] = self.n_frames - 1
+        self.action[i], self.reward[i], self.terminated[i] = action, reward, terminated
         self.n_pushed += 1
         first_held = self.n_frames - self.capacity
         while self.next_end[self.oldest % self.capacity] - k < first_held:  # its s starts on an overwritten frame

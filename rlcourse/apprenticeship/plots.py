@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -14,14 +15,19 @@ from rlcourse.apprenticeship.terrain import COLORS, TERRAINS, check_terrain, ter
 def plot_terrain_paths(terrain: np.ndarray, paths: Mapping[str, list[int]]) -> Figure:
     """The map in the thesis's colours (Fig. 2.1) with greedy paths drawn over it (Figs. 2.4, 2.5)."""
     terrain = check_terrain(terrain)
-    fig = Figure(figsize=(5, 5), layout="constrained")
+    fig = Figure(figsize=(7, 5), layout="constrained")
     ax = fig.subplots()
     ax.imshow(COLORS[terrain])
     for (name, cells), color in zip(paths.items(), ["white", "yellow", "cyan"]):
         rows, cols = np.divmod(np.asarray(cells), len(terrain))
         ax.plot(cols, rows, "-o", color=color, ms=3, lw=2, label=f"{name} ({len(cells)} cells)")
     handles = [ax.plot([], [], "s", color=COLORS[k] / 255, label=t)[0] for k, t in enumerate(TERRAINS)]
-    ax.legend(handles=[*ax.get_legend_handles_labels()[0][: len(paths)], *handles], fontsize=7, loc="upper right")
+    ax.legend(
+        handles=[*ax.get_legend_handles_labels()[0][: len(paths)], *handles],
+        fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+    )  # beside the map: over it, it hides the paths
     ax.set_xticks([])
     ax.set_yticks([])
     ax.set_title(f"{len(terrain)}×{len(terrain)} terrain: start top left, goal bottom right")
@@ -75,4 +81,32 @@ def plot_values(results: Mapping[str, ApprenticeshipResult], true_weights: np.nd
     ax.set_ylabel("value / expert's value")
     ax.set_title("learner's value under the expert's reward")
     ax.legend(fontsize=7)
+    return fig
+
+
+def plot_visitation(terrain: np.ndarray, demos: np.ndarray, visits: np.ndarray, gradient_norms: list[float]) -> Figure:
+    """MaxEnt IRL's fit: the expert's state visit counts per path (1/m) Σ_i Σ_t [s_t^(i) = s] (left), the expected
+    ones Σ_t D_t(s) under the recovered reward (middle; ``visits`` (T, S) from the forward pass) on one colour scale,
+    and the gradient norm ||f̃ − Σ_t D_t φ|| per ascent step (right, log scale). The goal, where both sit once they
+    arrive, is left out of the colour scale (drawn white), so that the routes to it show."""
+    terrain = check_terrain(terrain)
+    size = len(terrain)
+    expert = np.bincount(np.asarray(demos).ravel(), minlength=terrain.size) / len(demos)
+    expected = np.asarray(visits).sum(axis=0)
+    fig = Figure(figsize=(11.5, 3.6), layout="constrained")
+    axes = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 1.3]})
+    top = max(expert[:-1].max(), expected[:-1].max())
+    cmap = matplotlib.colormaps["magma"].with_extremes(bad="white")
+    for ax, counts, title in ((axes[0], expert, "expert: visits per path"),
+                              (axes[1], expected, "MaxEnt: expected visits Σ_t D_t")):  # fmt: skip
+        shown = np.ma.masked_array(counts, mask=np.arange(terrain.size) == terrain.size - 1)
+        image = ax.imshow(shown.reshape(size, size), cmap=cmap, vmin=0, vmax=top)
+        ax.set_title(title, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(image, ax=axes[:2].tolist(), label="visits per path (goal: white)", shrink=0.9)
+    axes[2].semilogy(np.arange(1, len(gradient_norms) + 1), gradient_norms)
+    axes[2].set_xlabel("gradient-ascent step")
+    axes[2].yaxis.tick_right()
+    axes[2].set_title("||∇L(θ)|| = ||expert − expected feature counts||", fontsize=9)
     return fig

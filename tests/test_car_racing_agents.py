@@ -335,5 +335,5 @@ def test_train_genetic_is_reproducible_and_solves_cartpole():
     np.testing.assert_array_equal(a.best_fitness, b.best_fitness)
     np.testing.assert_array_equal(a.best_theta, b.best_theta)
     assert not np.array_equal(a.best_theta, c.best_theta)
-    solved = train_genetic(GAConfig(generations=12), 3, progress=False)  # seed 3 reaches 500 in generation 10
+    solved = train_genetic(GAConfig(generations=12), 3, progress=False)  # first scores 500 in its 11th generation
     assert solved.best_fitness.max() == 500.0

@@ -23,6 +23,8 @@ import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
+from rlcourse.bench import Figure
+
 
 @dataclass(frozen=True)
 class GAConfig:
@@ -146,3 +148,45 @@ def train_genetic(config: GAConfig = GAConfig(), seed: int = 0, *, progress: boo
         best_theta = population[select_parents(fitness, 1)[0]]
         population = next_generation(population, fitness, cfg, rng)
     return GAResult(cfg, seed, np.asarray(best), np.asarray(mean), best_theta, time.process_time() - start)
+
+
+# --------------------------------------------------------------------------------------------
+# Benchmark
+# --------------------------------------------------------------------------------------------
+def genetic_cartpole_figures(quick: bool = False) -> list[Figure]:
+    """CartPole-v1, 5 seeds × 30 generations of 12 (quick: 2 seeds × 5): the generation in which the fittest first
+    scores 500 per seed, the last generation's fittest on 20 new episodes, and CPU time."""
+    config = GAConfig(generations=5) if quick else GAConfig()
+    seeds = range(2) if quick else range(5)
+    results = [train_genetic(config, seed, progress=False) for seed in seeds]
+    test = config.with_(episodes=20)
+    figures = []
+    for r in results:
+        solved = np.flatnonzero(r.best_fitness >= 500.0)
+        figures.append(
+            Figure(
+                f"CartPole-v1 GA seed {r.seed}: first generation whose fittest scores 500 (of {config.generations})",
+                float(solved[0] + 1) if len(solved) else float("nan"),
+                goal=f"<= {config.generations}" if not quick else "",
+                reference="thesis: population 12, 150 generations on CarRacing features",
+                ok=bool(len(solved)) if not quick else None,
+            )
+        )
+        held_out = float(evaluate_population(r.best_theta[None], test, seed=123)[0])
+        figures.append(
+            Figure(
+                f"CartPole-v1 GA seed {r.seed}: the last generation's fittest, mean return on 20 new episodes",
+                held_out,
+                goal=">= 475" if not quick else "",
+                reference="CartPole-v1 solved: 475",
+                ok=held_out >= 475 if not quick else None,
+            )
+        )
+    figures.append(
+        Figure(
+            f"CartPole-v1 GA: CPU time per run of {config.generations} generations (mean of seeds)",
+            float(np.mean([r.cpu_seconds for r in results])),
+            "s",
+        )
+    )
+    return figures

@@ -27,6 +27,7 @@ def plot_terrain_paths(terrain: np.ndarray, paths: Mapping[str, list[int]]) -> F
         fontsize=8,
         loc="upper left",
         bbox_to_anchor=(1.02, 1.0),
+        facecolor="0.8",  # grey: the white path would vanish on a white legend
     )  # beside the map: over it, it hides the paths
     ax.set_xticks([])
     ax.set_yticks([])

@@ -63,6 +63,11 @@ class PixelQNetwork(nn.Module):
 # --------------------------------------------------------------------------------------------
 # Replay: each frame stored once
 # --------------------------------------------------------------------------------------------
+TRANSITION = np.dtype(
+    [("next_end", np.int64), ("action", np.int64), ("reward", np.float32), ("terminated", np.float32)]
+)
+
+
 class FrameReplay:
     """Replay memory of transitions (s, a, r, s', terminated) between stacks of k frames, each frame stored once.
 
@@ -79,10 +84,8 @@ class FrameReplay:
             raise ValueError(f"a transition needs stack + 1 = {stack + 1} frames; capacity {capacity} holds fewer")
         self.capacity, self.stack = int(capacity), int(stack)
         self.frames = np.zeros((self.capacity, *frame_shape), dtype=np.uint8)
-        self.next_end = np.zeros(self.capacity, dtype=np.int64)  # absolute index of s' newest frame
-        self.action = np.zeros(self.capacity, dtype=np.int64)
-        self.reward = np.zeros(self.capacity, dtype=np.float32)
-        self.terminated = np.zeros(self.capacity, dtype=np.float32)
+        # one record per transition; next_end is the absolute index of s' newest frame
+        self.records = np.zeros(self.capacity, dtype=TRANSITION)
         self.rng = np.random.default_rng(seed)
         self.n_frames = 0  # frames written so far; frame j lives at j mod capacity
         self.n_pushed = 0  # transitions pushed so far; transition i lives at i mod capacity
@@ -108,22 +111,24 @@ class FrameReplay:
                 self._append(frame)
         self._append(next_obs[-1])
         i = self.n_pushed % self.capacity
-        self.next_end[i] = self.n_frames - 1
-        self.action[i], self.reward[i], self.terminated[i] = action, reward, terminated
+        self.records[i] = (self.n_frames - 1, action, reward, terminated)
         self.n_pushed += 1
         first_held = self.n_frames - self.capacity
-        while self.next_end[self.oldest % self.capacity] - k < first_held:  # its s starts on an overwritten frame
+        while (
+            self.records["next_end"][self.oldest % self.capacity] - k < first_held
+        ):  # its s starts on an overwritten frame
             self.oldest += 1
 
     def sample(self, batch_size: int) -> dict[str, np.ndarray]:
         idx = (self.oldest + self.rng.integers(0, len(self), size=batch_size)) % self.capacity
-        frames = self._stack(self.next_end[idx], self.stack + 1)
+        records = self.records[idx]
+        frames = self._stack(records["next_end"], self.stack + 1)
         return {
             "obs": frames[:, :-1],
-            "action": self.action[idx],
-            "reward": self.reward[idx],
+            "action": records["action"],
+            "reward": records["reward"],
             "next_obs": frames[:, 1:],
-            "terminated": self.terminated[idx],
+            "terminated": records["terminated"],
         }
 
     def __len__(self) -> int:
@@ -132,13 +137,7 @@ class FrameReplay:
     def state_dict(self) -> dict:
         """Everything held (frames written, transitions pushed, the sampling Generator), as tensors and ints."""
         n_f, n_t = min(self.n_frames, self.capacity), min(self.n_pushed, self.capacity)
-        arrays = {
-            "frames": self.frames[:n_f],
-            "next_end": self.next_end[:n_t],
-            "action": self.action[:n_t],
-            "reward": self.reward[:n_t],
-            "terminated": self.terminated[:n_t],
-        }
+        arrays = {"frames": self.frames[:n_f], **{k: self.records[k][:n_t] for k in TRANSITION.names}}
         return {
             **{k: torch.from_numpy(v.copy()) for k, v in arrays.items()},
             "n_frames": self.n_frames,
@@ -148,9 +147,9 @@ class FrameReplay:
         }
 
     def load_state_dict(self, state: dict) -> None:
-        for key in ("frames", "next_end", "action", "reward", "terminated"):
-            value = state[key].numpy()
-            getattr(self, key)[: len(value)] = value
+        self.frames[: len(state["frames"])] = state["frames"].numpy()
+        for key in TRANSITION.names:
+            self.records[key][: len(state[key])] = state[key].numpy()
         self.n_frames, self.n_pushed, self.oldest = state["n_frames"], state["n_pushed"], state["oldest"]
         self.rng.bit_generator.state = state["rng"]
 

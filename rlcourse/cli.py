@@ -186,6 +186,25 @@ def cmd_train_td_gammon(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train_car_racing(args: argparse.Namespace) -> int:
+    """One stage of the shipped pixel DQN (:func:`rlcourse.car_racing.train.train_stage`): resumes its checkpoint."""
+    if args.steps < 1:
+        print(f"error: --steps must be at least 1 (got {args.steps})", file=sys.stderr)
+        return 2
+    from rlcourse.car_racing.train import train_stage
+
+    try:
+        result = train_stage(args.seed, args.steps, progress=not args.no_progress)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    recent = result.episode_returns[-20:]
+    print(json.dumps({"seed": result.seed, "steps": result.steps, "episodes": len(result.episode_returns),
+                      "cpu_seconds": round(result.cpu_seconds), "last_20_training_returns": round(float(recent.mean()), 1)
+                      if len(recent) else None}))  # fmt: skip
+    return 0
+
+
 def cmd_play_backgammon(args: argparse.Namespace) -> int:
     """A game in the terminal against a saved V-network (the shipped one by default)."""
     import numpy as np
@@ -305,7 +324,9 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("--quick", action="store_true", help="small configuration (smoke test)")
     n.set_defaults(fn=cmd_bench)
 
-    t = sub.add_parser("train", help="train a model (td-gammon)").add_subparsers(dest="model", required=True)
+    t = sub.add_parser("train", help="train a model (td-gammon, car-racing)").add_subparsers(
+        dest="model", required=True
+    )
     tg = t.add_parser("td-gammon", help="self-play TD(λ) for the 198-H-1 backgammon V-network")
     tg.add_argument("--games", type=int, required=True, help="self-play games")
     tg.add_argument("--seed", type=int, required=True, help="seeds the initial weights and the dice")
@@ -326,6 +347,11 @@ def parser() -> argparse.ArgumentParser:
         help="save OUT_checkpoints/td_gammon_<games>.npz every K games (default 0: none)",
     )
     tg.set_defaults(fn=cmd_train_td_gammon)
+    tc = t.add_parser("car-racing", help="the shipped pixel DQN on CarRacing, one resumable stage")
+    tc.add_argument("--seed", type=int, default=0, help="the run (default 0); its checkpoint is build/car_racing/")
+    tc.add_argument("--steps", type=int, required=True, help="agent steps this stage adds (it stops at an episode end)")
+    tc.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tc.set_defaults(fn=cmd_train_car_racing)
 
     pl = sub.add_parser("play", help="play a game in the terminal (backgammon)").add_subparsers(
         dest="game", required=True

@@ -6,10 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from gymnasium.wrappers import FrameStackObservation
 
 import rlcourse.envs  # noqa: F401  (registers rlcourse/CarRacingFast-v0)
-from rlcourse.car_racing import Crop, DiscreteActions, FrameSkip, Grayscale
 from rlcourse.car_racing.ddpg import (
     ContinuousReplayBuffer,
     DDPGConfig,
@@ -32,6 +30,7 @@ from rlcourse.car_racing.genetic import (
     uniform_crossover,
 )
 from rlcourse.car_racing.pixel_dqn import FrameReplay, PixelDQNConfig, PixelQNetwork, train_pixel_dqn, training_log
+from rlcourse.car_racing.wrappers import pixel_env
 from rlcourse.dqn.core import dqn_loss, polyak_update
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -152,9 +151,8 @@ def test_train_ddpg_is_reproducible_from_its_seed():
 # Pixel DQN
 # --------------------------------------------------------------------------------------------
 def car_racing_pixels(max_episode_steps: int = 100) -> gym.Env:
-    """The wrapped CarRacing of the report: 5 actions, frame skip 4, gray, 84 × 84 crop, 4 frames stacked."""
-    env = gym.make("rlcourse/CarRacingFast-v0", max_episode_steps=max_episode_steps)
-    return FrameStackObservation(Crop(Grayscale(FrameSkip(DiscreteActions(env), 4))), 4)
+    """The report's pixel pipeline with 100-frame episodes (25 agent steps), for short runs."""
+    return pixel_env(max_episode_steps)
 
 
 @pytest.mark.parametrize("convs", ["two", "three"])
@@ -337,3 +335,19 @@ def test_train_genetic_is_reproducible_and_solves_cartpole():
     assert not np.array_equal(a.best_theta, c.best_theta)
     solved = train_genetic(GAConfig(generations=12), 3, progress=False)  # first scores 500 in its 11th generation
     assert solved.best_fitness.max() == 500.0
+
+
+def test_a_training_stage_resumes_its_checkpoint_and_ships_the_agent_and_its_log(tmp_path, monkeypatch):
+    from rlcourse.car_racing import train
+
+    monkeypatch.setattr(train, "DATA", tmp_path / "data")
+    monkeypatch.setattr(train, "CHECKPOINTS", tmp_path / "checkpoints")
+    config = train.SHIPPED.with_(total_steps=80, learning_starts=20, buffer_capacity=300, eps_duration=80)
+    first = train.train_stage(3, 40, config, progress=False)  # stops at the end of the run (no episode ends before)
+    assert first.steps == 80 and train.weights_path(3).is_file()
+    log = (tmp_path / "data" / "training_seed3.md").read_text()
+    assert "rlcourse train car-racing --seed 3 --steps 40" in log and "| agent steps | 80 (320 env frames" in log
+    net = train.load_agent(3)
+    assert not net.training and net(torch.zeros((1, 4, 84, 84), dtype=torch.uint8)).shape == (1, 5)
+    with pytest.raises(FileNotFoundError, match="rlcourse train car-racing --seed 4"):
+        train.load_agent(4)

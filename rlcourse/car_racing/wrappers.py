@@ -206,3 +206,13 @@ class DiscreteActions(gym.ActionWrapper):
             names = ", ".join(f"{i} {name}" for i, name in enumerate(ACTION_NAMES[: len(self.table)]))
             raise ValueError(f"action must be an integer index in 0..{len(self.table) - 1} ({names}); got {action!r}")
         return self.table[int(action)]
+
+
+def pixel_env(max_episode_steps: int = 1000, frame_skip: int = 4, stack: int = 4) -> gym.Env:
+    """The DQN report's pixel pipeline on ``rlcourse/CarRacingFast-v0``: its five actions (Table B.2), ``frame_skip``
+    (only the last frame drawn), grayscale, the 84 × 84 crop, ``stack`` frames stacked; ``max_episode_steps`` counts
+    env frames (1000: gymnasium's episode), so an episode has at most 1000 / ``frame_skip`` agent steps."""
+    from gymnasium.wrappers import FrameStackObservation
+
+    env = gym.make("rlcourse/CarRacingFast-v0", max_episode_steps=max_episode_steps)
+    return FrameStackObservation(Crop(Grayscale(FrameSkip(DiscreteActions(env), frame_skip))), stack)

@@ -26,7 +26,7 @@ def _table(sizes: tuple[int, ...], seeds: range, n_episodes: int) -> list[Figure
             start = time.perf_counter()
             row = tabular.table_2_1_row(size, method, 0.8, alpha, seeds, n_episodes)
             seconds = (time.perf_counter() - start) / len(seeds)
-            name = f"{size}×{size} {label}, γ=0.8, {len(seeds)} maps ({seconds:.2f} s/map)"
+            name = f"{size}×{size} {label}, γ=0.8, {len(seeds)} maps"
             shortest = 2 * size - 1
             figures += [
                 Figure(f"{name}: path cells", row.path, "", f"= {shortest} (shortest)" if method == "q" else "",
@@ -35,6 +35,7 @@ def _table(sizes: tuple[int, ...], seeds: range, n_episodes: int) -> list[Figure
                 Figure(f"{name}: maps whose greedy path reaches the goal", row.solved, "%",
                        "= 100" if method == "q" else "", f"{THESIS}: {ref[2]}" if ref else "",
                        row.solved == 100 if method == "q" else None),
+                Figure(f"{name}: time per map", seconds, "s"),
             ]  # fmt: skip
     return figures
 
@@ -54,10 +55,11 @@ def _apprenticeship(size: int, epsilon: float, max_iter: int) -> tuple[list[Figu
         name = f"{size}×{size} {method}, γ=0.99, 50 demos"
         figures += [
             Figure(f"{name}: selected mixture's value / expert's ({len(result.margins)} iterations, final margin "
-                   f"{result.margins[-1]:.2g}, {seconds:.1f} s)", result.mixture @ values, "", "≥ 0.99",
+                   f"{result.margins[-1]:.2g})", result.mixture @ values, "", "≥ 0.99",
                    "Abbeel & Ng 2004: within ε of the expert", result.mixture @ values >= 0.99),
             Figure(f"{name}: best single iterate's value / expert's", values[result.best_iterate], "", "",
                    "the selection step: pick an iterate"),
+            Figure(f"{name}: time", seconds, "s"),
         ]  # fmt: skip
     return figures, results, problem
 
@@ -70,9 +72,10 @@ def _maxent(size: int, horizon: int, n_iter: int) -> tuple[list[Figure], maxent.
     visited = np.setdiff1d(np.unique(problem.demos), [size * size - 1])
     agreement = irl.policy_agreement(result.policy, problem.q_expert, visited)
     return [
-        Figure(f"{size}×{size} MaxEnt IRL ({len(result.gradient_norms)} steps, {seconds:.1f} s): expert-optimal "
+        Figure(f"{size}×{size} MaxEnt IRL ({len(result.gradient_norms)} steps): expert-optimal "
                f"actions on the {len(visited)} states the expert visits", 100 * agreement, "%", "≥ 95",
                "Ziebart et al. 2008: recovers the demonstrated behaviour", agreement >= 0.95),
+        Figure(f"{size}×{size} MaxEnt IRL: time", seconds, "s"),
     ], result, problem  # fmt: skip
 
 

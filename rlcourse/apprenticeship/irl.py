@@ -8,6 +8,7 @@ The terrain grid's expert reward (defined here, the thesis gives none): ``EXPERT
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numba as nb
@@ -87,12 +88,17 @@ def value_iteration(
     return v, reward[:, None] + gamma * v[next_state]
 
 
+def _successors(next_state: np.ndarray, policy: np.ndarray) -> np.ndarray:
+    """next(s, π(s)) for every state s under the deterministic ``policy`` (S,)."""
+    return next_state[np.arange(len(next_state)), policy]
+
+
 def discounted_visitation(
     next_state: np.ndarray, policy: np.ndarray, start: np.ndarray, gamma: float, horizon: int
 ) -> np.ndarray:
     """d(s) = Σ_{t<T} γ^t P(s_t = s) under the deterministic ``policy`` (S,) from s_0 ~ ``start`` (S,)."""
     n_states, _ = check_mdp(next_state)
-    successor = next_state[np.arange(n_states), policy]
+    successor = _successors(next_state, policy)
     p, d = np.asarray(start, dtype=float), np.zeros(n_states)
     for t in range(horizon):
         d += gamma**t * p
@@ -111,7 +117,7 @@ def policy_feature_expectations(
 def demonstrations(next_state: np.ndarray, policy: np.ndarray, starts: np.ndarray, horizon: int) -> np.ndarray:
     """The states (m, T) of the deterministic ``policy`` from each of the m ``starts``."""
     n_states, _ = check_mdp(next_state)
-    successor = next_state[np.arange(n_states), policy]
+    successor = _successors(next_state, policy)
     states = [np.asarray(starts, dtype=np.int64)]
     for _ in range(horizon - 1):
         states.append(successor[states[-1]])
@@ -197,6 +203,20 @@ def max_margin_step(mus: np.ndarray, mu_expert: np.ndarray) -> tuple[np.ndarray,
     return (gap / t if t > 0 else gap), t
 
 
+_reference_feature_expectations = feature_expectations  # apprenticeship_learning's parameters shadow the names
+_reference_projection_step = projection_step
+
+
+def _feature_vector(value, k: int) -> np.ndarray:
+    """A replacement piece's answer as a finite float vector (k,), or a ValueError saying what came back."""
+    vector = np.asarray(value, dtype=float)
+    if vector.shape != (k,) or not np.all(np.isfinite(vector)):
+        raise ValueError(
+            f"expected a finite feature vector of shape ({k},), got {vector.dtype} of shape {vector.shape}"
+        )
+    return vector
+
+
 @dataclass
 class ApprenticeshipResult:
     method: str
@@ -221,6 +241,9 @@ def apprenticeship_learning(
     epsilon: float = 1e-3,
     max_iter: int = 100,
     seed: int = 0,
+    *,
+    feature_expectations: Callable[[np.ndarray, np.ndarray, float], np.ndarray] | None = None,
+    projection_step: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> ApprenticeshipResult:
     """Abbeel & Ng (2004), §3: find policies whose feature expectations come within ε of the expert's.
 
@@ -228,23 +251,38 @@ def apprenticeship_learning(
     QP's w (``max_margin_step``), t^(i) = its margin; stop if t^(i) ≤ ε; else π^(i) = optimal policy for
     r = w^(i)·φ (value iteration), μ^(i) = μ(π^(i)). The learner's μ uses the demonstrations' start distribution
     and horizon, so μ_E is reachable exactly. Selection: the mixture λ of the π^(j) nearest to μ_E.
+
+    ``feature_expectations`` and ``projection_step`` replace the library's pieces (ex8 q5 passes a student's, called
+    over the wire). A given ``feature_expectations`` also computes each μ^(j): from the paths of the deterministic
+    π^(j) out of the demonstrations' start states, over their horizon, which is exactly μ(π^(j)).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}; got {method!r}")
     n_states, n_actions = check_mdp(next_state, features)
     trajectories = check_trajectories(trajectories, n_states)
     start, horizon = start_distribution(trajectories, n_states), trajectories.shape[1]
-    mu_expert = feature_expectations(trajectories, features, gamma)
+    project = _reference_projection_step if projection_step is None else projection_step
+    if feature_expectations is None:
+        mu_expert = _reference_feature_expectations(trajectories, features, gamma)
 
-    def mu_of(policy: np.ndarray) -> np.ndarray:
-        return policy_feature_expectations(next_state, policy, features, start, gamma, horizon)
+        def mu_of(policy: np.ndarray) -> np.ndarray:
+            return policy_feature_expectations(next_state, policy, features, start, gamma, horizon)
+
+    else:
+        mu_expert = _feature_vector(feature_expectations(trajectories, features, gamma), features.shape[1])
+
+        def mu_of(policy: np.ndarray) -> np.ndarray:
+            paths = demonstrations(next_state, policy, trajectories[:, 0], horizon)
+            return _feature_vector(feature_expectations(paths, features, gamma), features.shape[1])
 
     policies = [np.random.default_rng(seed).integers(n_actions, size=n_states)]
     result = ApprenticeshipResult(method, policies, mu_of(policies[0])[None])
     mu_bar = result.mus[0]
     for i in range(max_iter):
         if method == "projection":
-            mu_bar = result.mus[0] if i == 0 else projection_step(mu_bar, result.mus[-1], mu_expert)
+            mu_bar = (
+                result.mus[0] if i == 0 else _feature_vector(project(mu_bar, result.mus[-1], mu_expert), len(mu_bar))
+            )
             w, t = mu_expert - mu_bar, float(np.linalg.norm(mu_expert - mu_bar))
             w = w / t if t > 0 else w
         else:

@@ -10,6 +10,7 @@ D_t the expected state visitation frequencies of the MaxEnt policy from the demo
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,10 @@ def state_visitation(next_state: np.ndarray, policies: np.ndarray, start: np.nda
     return np.stack(visits)
 
 
+_reference_soft_value_iteration = soft_value_iteration  # the hooks' parameters shadow the names
+_reference_state_visitation = state_visitation
+
+
 def _check(next_state, features, trajectories, theta):
     n_states, _ = check_mdp(next_state, features)
     trajectories = check_trajectories(trajectories, n_states)
@@ -63,13 +68,42 @@ def _check(next_state, features, trajectories, theta):
     return trajectories
 
 
+def _passes(soft_value_iteration, state_visitation):
+    """The backward and forward passes: the library's, or the replacements given (ex8 q6 passes a student's)."""
+    return (
+        _reference_soft_value_iteration if soft_value_iteration is None else soft_value_iteration,
+        _reference_state_visitation if state_visitation is None else state_visitation,
+    )
+
+
+def _checked(value, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """A replacement pass's answer as a finite float array of ``shape``, or a ValueError saying what came back."""
+    array = np.asarray(value, dtype=float)
+    if array.shape != shape or not np.all(np.isfinite(array)):
+        raise ValueError(
+            f"expected {what} as finite numbers of shape {shape}, got {array.dtype} of shape {array.shape}"
+        )
+    return array
+
+
 def maxent_gradient(
-    theta: np.ndarray, next_state: np.ndarray, features: np.ndarray, trajectories: np.ndarray
+    theta: np.ndarray,
+    next_state: np.ndarray,
+    features: np.ndarray,
+    trajectories: np.ndarray,
+    *,
+    soft_value_iteration: Callable | None = None,
+    state_visitation: Callable | None = None,
 ) -> np.ndarray:
-    """∇L(θ) = f̃ − Σ_t D_t·φ, with f̃ = (1/m) Σ_i Σ_t φ(s_t^(i)) the expert's mean feature counts, shape (k,)."""
+    """∇L(θ) = f̃ − Σ_t D_t·φ, with f̃ = (1/m) Σ_i Σ_t φ(s_t^(i)) the expert's mean feature counts, shape (k,).
+
+    ``soft_value_iteration`` and ``state_visitation`` replace the library's passes (same signatures)."""
     trajectories = _check(next_state, features, trajectories, theta)
-    policies = soft_value_iteration(next_state, features @ theta, trajectories.shape[1])
-    visits = state_visitation(next_state, policies, start_distribution(trajectories, len(features)))
+    backward, forward = _passes(soft_value_iteration, state_visitation)
+    horizon, shape = trajectories.shape[1], np.shape(next_state)
+    policies = _checked(backward(next_state, features @ theta, horizon), (horizon - 1, *shape), "policies")
+    visits = forward(next_state, policies, start_distribution(trajectories, len(features)))
+    visits = _checked(visits, (horizon, shape[0]), "visitation frequencies")
     return features[trajectories].sum(axis=1).mean(axis=0) - visits.sum(axis=0) @ features
 
 
@@ -100,16 +134,26 @@ def maxent_irl(
     learning_rate: float = 0.05,
     n_iter: int = 300,
     tol: float = 1e-6,
+    *,
+    soft_value_iteration: Callable | None = None,
+    state_visitation: Callable | None = None,
 ) -> MaxEntResult:
-    """Gradient ascent θ ← θ + η ∇L(θ) / T (counts grow with the horizon T) from θ = 0, until ||∇L|| ≤ tol·T."""
+    """Gradient ascent θ ← θ + η ∇L(θ) / T (counts grow with the horizon T) from θ = 0, until ||∇L|| ≤ tol·T.
+
+    ``soft_value_iteration`` and ``state_visitation`` replace the library's passes (ex8 q6 passes a student's,
+    called over the wire: the loop, the gradient and the recovered policy's argmax run in the caller's process)."""
     trajectories = _check(next_state, features, trajectories, np.zeros(np.shape(features)[1]))
     horizon = trajectories.shape[1]
+    passes = dict(soft_value_iteration=soft_value_iteration, state_visitation=state_visitation)
     theta, norms = np.zeros(features.shape[1]), []
     for _ in range(n_iter):
-        gradient = maxent_gradient(theta, next_state, features, trajectories)
+        gradient = maxent_gradient(theta, next_state, features, trajectories, **passes)
         norms.append(float(np.linalg.norm(gradient)))
         if norms[-1] <= tol * horizon:
             break
         theta = theta + learning_rate * gradient / horizon
-    policy = np.argmax(soft_value_iteration(next_state, features @ theta, horizon)[0], axis=1)
-    return MaxEntResult(theta, norms, policy)
+    backward, _ = _passes(soft_value_iteration, state_visitation)
+    policies = _checked(
+        backward(next_state, features @ theta, horizon), (horizon - 1, *np.shape(next_state)), "policies"
+    )
+    return MaxEntResult(theta, norms, np.argmax(policies[0], axis=1))

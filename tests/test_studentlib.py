@@ -110,7 +110,7 @@ def test_builds_racing_for_the_same_content_give_one_whole_library(course, tmp_p
     assert len(built) == 1 and [p.name for p in (copy.root / "build" / "student-lib").iterdir()] == [built.pop().name]
 
 
-@pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6"])
+@pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6", "ex8"])
 def test_every_exercise_imports_its_preloads_and_setup_cells(course, library, exercise):
     from rlcourse.grading.notebook import imported_modules, read_notebook, setup_cells
 
@@ -302,6 +302,16 @@ TWINS = {
         got = np.abs(image[rows, cols].reshape(3, -1) @ kernels.reshape(2, -1).T)
         want = [[abs(sum(image[min(max(r + v, 0), 11), (c + u) % 20] * k[v + 1, u + 1]
                          for v in (-1, 0, 1) for u in (-1, 0, 1))) for k in kernels] for r, c in locations]""",
+    "the exact feature expectations of a chain through the demonstrations' states (ex8 q1)": """
+        from rlcourse.apprenticeship.irl import policy_feature_expectations
+        demos = np.array([[0, 1, 2], [2, 2, 2]])
+        m, T = demos.shape
+        chain = np.arange(m * T).reshape(m, T)              # a state per (demonstration, step), leading to the next
+        next_state = np.minimum(chain + 1, chain[:, -1:]).reshape(-1, 1)
+        start = np.zeros(m * T)
+        start[chain[:, 0]] = 1 / m
+        got = policy_feature_expectations(next_state, np.zeros(m * T, int), np.eye(3)[demos.ravel()], start, 0.5, T)
+        want = [0.5, 0.25, 1.0]""",
 }
 
 FIXTURE = """

@@ -110,7 +110,7 @@ def test_builds_racing_for_the_same_content_give_one_whole_library(course, tmp_p
     assert len(built) == 1 and [p.name for p in (copy.root / "build" / "student-lib").iterdir()] == [built.pop().name]
 
 
-@pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6", "ex8"])
+@pytest.mark.parametrize("exercise", ["ex1", "ex2", "ex3", "ex4", "ex5", "ex6", "ex7", "ex8"])
 def test_every_exercise_imports_its_preloads_and_setup_cells(course, library, exercise):
     from rlcourse.grading.notebook import imported_modules, read_notebook, setup_cells
 
@@ -312,6 +312,18 @@ TWINS = {
         start[chain[:, 0]] = 1 / m
         got = policy_feature_expectations(next_state, np.zeros(m * T, int), np.eye(3)[demos.ravel()], start, 0.5, T)
         want = [0.5, 0.25, 1.0]""",
+    "the pixel pipeline's grayscale and crop wrappers (ex7 q1)": """
+        from rlcourse.car_racing.wrappers import Crop, Grayscale
+        frame = np.random.default_rng(0).integers(0, 256, size=(96, 96, 3)).astype(np.uint8)
+        crop = Crop.__new__(Crop)
+        crop.rows, crop.cols = slice(0, 84), slice(6, 90)
+        got = crop.observation(Grayscale.observation(None, frame))
+        want = np.rint(frame @ np.array([0.299, 0.587, 0.114]))[0:84, 6:90]""",
+    "the genetic algorithm's next generation, whose first rows are the elites (ex7 q5)": """
+        from rlcourse.car_racing.genetic import GAConfig, next_generation
+        population, fitness = np.arange(12.0).reshape(6, 2), np.array([3.0, 9.0, 1.0, 7.0, 5.0, 0.0])
+        got = next_generation(population, fitness, GAConfig(n_elite=2, n_parents=3), np.random.default_rng(0))[:2]
+        want = population[[1, 3]]""",
 }
 
 FIXTURE = """

@@ -218,6 +218,56 @@ def ddpg_update(agent: DDPGAgent, batch: dict[str, torch.Tensor], gamma: float, 
     return float(q_loss.detach()), float(mu_loss.detach())
 
 
+def network_weights(net: nn.Module) -> list[np.ndarray]:
+    """The parameters of ``net`` as float32 numpy arrays (copies), in ``net.parameters()`` order."""
+    return [p.detach().numpy().copy() for p in net.parameters()]
+
+
+def _set_weights(net: nn.Module, weights: list) -> None:
+    with torch.no_grad():
+        for p, w in zip(net.parameters(), weights, strict=True):
+            p.copy_(torch.as_tensor(np.asarray(w, dtype=np.float32)))
+
+
+def ddpg_update_with(step: Callable[..., dict]) -> Callable[[DDPGAgent, dict, float, float], tuple[float, float]]:
+    """A DDPG update for :func:`train_ddpg` ``(update=...)`` whose three pieces come from one call of ``step``.
+
+    ``step(weights, batch, gamma, tau)`` gets the four networks' weights (dict ``actor``, ``critic``,
+    ``target_actor``, ``target_critic`` of :func:`network_weights`) and the minibatch as numpy arrays, and
+    returns, as :func:`rlcourse.grading.probes.ddpg_pieces_step` does:
+
+        target_actor, target_critic: the target networks after the soft update θ' ← (1 − τ) θ' + τ θ with the
+            online networks as they are now (the previous update's soft update, done one call late: the targets
+            are not used in between, and at the first update the copies do not move);
+        y: the critic's targets r + γ (1 − d) Q'(s', μ'(s')) with those target networks;
+        actor_value, actor_grads: the actor's loss − mean Q(s, μ(s)) and its gradient for each actor parameter,
+            with the critic as it is before this update's critic step.
+
+    The critic then descends ½ mean (Q(s, a) − y)² and the actor its gradient, here (both losses from the networks
+    before the update: the actor's gradient uses the critic before its step, where :func:`ddpg_update` uses the
+    critic after it). So one call per update is all a grader needs to run the student's pieces in their process.
+    """
+
+    def update(agent: DDPGAgent, batch: dict[str, torch.Tensor], gamma: float, tau: float) -> tuple[float, float]:
+        weights = {
+            name: network_weights(getattr(agent, name)) for name in ("actor", "critic", "target_actor", "target_critic")
+        }
+        got = step(weights, {k: v.numpy() for k, v in batch.items()}, gamma, tau)
+        _set_weights(agent.target_actor, got["target_actor"])
+        _set_weights(agent.target_critic, got["target_critic"])
+        q_loss = critic_loss(agent.critic, batch, torch.as_tensor(np.asarray(got["y"], dtype=np.float32)))
+        agent.critic_optimizer.zero_grad(set_to_none=True)
+        q_loss.backward()
+        agent.critic_optimizer.step()
+        agent.actor_optimizer.zero_grad(set_to_none=True)
+        for p, g in zip(agent.actor.parameters(), got["actor_grads"], strict=True):
+            p.grad = torch.as_tensor(np.asarray(g, dtype=np.float32)).reshape(p.shape).clone()
+        agent.actor_optimizer.step()
+        return float(q_loss.detach()), float(got["actor_value"])
+
+    return update
+
+
 def make_noise(config: DDPGConfig, half_width: np.ndarray, rng: np.random.Generator):
     sigma = config.noise_sigma * half_width
     if config.noise == "gaussian":
@@ -263,14 +313,24 @@ class DDPGResult:
     agent: DDPGAgent | None = field(default=None, repr=False)
 
 
-def train_ddpg(config: DDPGConfig = DDPGConfig(), seed: int = 0, *, progress: bool = True) -> DDPGResult:
+def train_ddpg(
+    config: DDPGConfig = DDPGConfig(),
+    seed: int = 0,
+    *,
+    progress: bool = True,
+    update: Callable[[DDPGAgent, dict, float, float], object] | None = None,
+    solved_threshold: float | None = None,
+) -> DDPGResult:
     """DDPG on a gymnasium env with a Box action space; bit-for-bit the same run for the same seed (with
     ``torch.set_num_threads(1)``: other thread counts may sum in another order).
 
     Per env step: a = clip(μ(s) + N_t) (uniform random for the first ``learning_starts`` steps), store
-    (s, a, r, s', terminated), then one :func:`ddpg_update` on a replayed minibatch. μ is evaluated without
-    noise every ``eval_every`` steps and at the end, on separate envs (the training stream is not disturbed).
+    (s, a, r, s', terminated), then one :func:`ddpg_update` on a replayed minibatch (or ``update(agent, batch,
+    gamma, tau)``: e.g. :func:`ddpg_update_with` pieces). μ is evaluated without noise every ``eval_every`` steps
+    and at the end, on separate envs (the training stream is not disturbed); with ``solved_threshold`` training
+    stops at the first evaluation whose mean return reaches it.
     """
+    update = update or ddpg_update
     cfg = config
     seeds = np.random.SeedSequence(seed).generate_state(4)
     env = gym.make(cfg.env_id)
@@ -305,11 +365,13 @@ def train_ddpg(config: DDPGConfig = DDPGConfig(), seed: int = 0, *, progress: bo
 
         if step >= cfg.learning_starts:
             batch = {k: torch.from_numpy(v) for k, v in buffer.sample(cfg.batch_size).items()}  # all float32
-            ddpg_update(agent, batch, cfg.gamma, cfg.tau)
+            update(agent, batch, cfg.gamma, cfg.tau)
         if step % cfg.eval_every == 0 or step == cfg.total_steps:
             log["ev"].append(float(evaluate_policy(act, cfg.env_id, cfg.eval_episodes, seed=10_000 + step).mean()))
             log["ev_step"].append(step)
             bar.set_postfix(mu=f"{log['ev'][-1]:.0f}")
+            if solved_threshold is not None and log["ev"][-1] >= solved_threshold:
+                break
         bar.update()
     bar.close()
     env.close()

@@ -93,6 +93,12 @@ def select_parents(fitness: np.ndarray, n_parents: int) -> np.ndarray:
     return np.argsort(-np.asarray(fitness), kind="stable")[:n_parents]
 
 
+def elites(population: np.ndarray, fitness: np.ndarray, n_elite: int) -> np.ndarray:
+    """Elitism: copies of the ``n_elite`` fittest individuals (rows of ``population``), fittest first, unchanged;
+    the order of :func:`select_parents` (ties: the lower index first)."""
+    return np.array(population[select_parents(fitness, n_elite)], copy=True)
+
+
 def uniform_crossover(first: np.ndarray, second: np.ndarray, share: float, rng: np.random.Generator) -> np.ndarray:
     """child_i = first_i with probability ``share``, else second_i, independently for every weight i."""
     return np.where(rng.random(first.shape) < share, first, second)

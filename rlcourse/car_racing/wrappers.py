@@ -23,6 +23,13 @@ def grayscale(frame: np.ndarray) -> np.ndarray:
     return np.rint(frame @ GRAY_WEIGHTS).astype(np.uint8)
 
 
+def preprocess(frame: np.ndarray, top: int = 0, left: int = 6, height: int = 84, width: int = 84) -> np.ndarray:
+    """A CarRacing frame as the agents see it: grayscale (Eq. 7.1, rounded to uint8), then the 84 × 84 crop of
+    :class:`Crop` (rows 0–83 above the indicator bar, columns 6–89); (96, 96, 3) uint8 → (84, 84) uint8, the
+    frame :func:`pixel_env` stacks."""
+    return grayscale(frame)[top : top + height, left : left + width]
+
+
 class Grayscale(gym.ObservationWrapper):
     """RGB (H, W, 3) uint8 → gray (H, W) uint8 by Eq. 7.1."""
 

@@ -410,3 +410,179 @@ def td_lambda_call(
     can see an update made in place (the wire sends copies: only here are the caller's arrays the student's)."""
     result = update_fn(params, traces, grads, delta, alpha, gamma, lam)
     return {"result": result, "params": params, "traces": traces, "grads": grads}
+
+
+# ---------------------------------------------------------------- ex7: DDPG's pieces
+# Needs torch and rlcourse.car_racing.ddpg in the exercise's `preload` (Actor and Critic are built here, in the
+# student's process, from weights the checker sends). Only raw outputs of the student's functions leave these.
+
+_DDPG_NETS: dict = {}
+
+
+def _ddpg_net(kind: str, weights: list, spec: dict, reuse: str | None = None, trainable: bool = True):
+    """A :class:`rlcourse.car_racing.ddpg.Actor` (``kind`` "actor") or ``Critic`` with the given parameters, float32,
+    requiring gradients if ``trainable``; ``spec``: ``obs_dim``, ``low``, ``high`` (the action box). ``reuse``:
+    kept under that name between calls (the learning check's four networks, one call per update)."""
+    import torch
+
+    from rlcourse.car_racing.ddpg import Actor, Critic
+
+    low, high = np.asarray(spec["low"], dtype=np.float64), np.asarray(spec["high"], dtype=np.float64)
+    hidden = tuple(int(np.shape(w)[0]) for w in weights[0:-2:2])
+    key = (reuse, kind, int(spec["obs_dim"]), len(low), hidden)
+    net = _DDPG_NETS.get(key) if reuse else None
+    if net is None:
+        if kind == "actor":
+            net = Actor(int(spec["obs_dim"]), low, high, hidden)
+        else:
+            net = Critic(int(spec["obs_dim"]), len(low), hidden)
+        if reuse:
+            _DDPG_NETS[key] = net
+    with torch.no_grad():
+        for p, value in zip(net.parameters(), weights, strict=True):
+            p.grad = None
+            p.requires_grad_(trainable)
+            p.copy_(torch.as_tensor(np.asarray(value, dtype=np.float32)))
+    return net
+
+
+def _float32(x):
+    import torch
+
+    return torch.as_tensor(np.asarray(x, dtype=np.float32))
+
+
+def _param_grads(net) -> list:
+    return [
+        np.zeros(p.shape) if p.grad is None else p.grad.detach().numpy().astype(np.float64) for p in net.parameters()
+    ]
+
+
+def _actor_scalar(loss):
+    import torch
+
+    if not isinstance(loss, torch.Tensor) or loss.numel() != 1:
+        raise TypeError(
+            "actor_loss must return a torch tensor with one element (a scalar loss), it returned "
+            + (f"a tensor of shape {tuple(loss.shape)}" if isinstance(loss, torch.Tensor) else type(loss).__name__)
+        )
+    return loss
+
+
+def soft_update_probe(
+    update_fn: Callable,
+    target_weights: list,
+    online_weights: list,
+    tau: float,
+    spec: dict,
+    kind: str = "critic",
+    target_requires_grad: bool = False,
+) -> dict:
+    """``update_fn(target, online, tau)`` on two networks of ``kind`` with the given weights. Returns the raw
+    values of the parameter tensors that ``target`` and ``online`` held BEFORE the call, read after it (a soft
+    update that rebinds ``target``'s attributes to new tensors leaves these unchanged), ``returned``: whether the
+    call returned something other than None, and ``requires_grad``: each target parameter's flag after the call."""
+    target = _ddpg_net(kind, target_weights, spec, trainable=target_requires_grad)
+    online = _ddpg_net(kind, online_weights, spec)
+    held_target, held_online = list(target.parameters()), list(online.parameters())
+    returned = update_fn(target, online, tau)
+    return {
+        "target": [p.detach().numpy().astype(np.float64) for p in held_target],
+        "online": [p.detach().numpy().astype(np.float64) for p in held_online],
+        "returned": returned is not None,
+        "requires_grad": [bool(p.requires_grad) for p in held_target],
+        "grad_fn": [p.grad_fn is not None for p in held_target],
+    }
+
+
+def critic_target_probe(
+    target_fn: Callable,
+    actor_weights: list,
+    critic_weights: list,
+    reward,
+    next_obs,
+    terminated,
+    gamma: float,
+    spec: dict,
+    requires_grad: bool = True,
+) -> dict:
+    """``target_fn(target_actor, target_critic, reward, next_obs, terminated, gamma)`` on an Actor and a Critic with
+    the given weights (requiring gradients if ``requires_grad``, so that a target computed with autograd recording
+    shows), the batch as float32 tensors. Returns ``y`` (float64), ``requires_grad`` (whether y carries a graph)."""
+    import torch
+
+    target_actor = _ddpg_net("actor", actor_weights, spec, trainable=requires_grad)
+    target_critic = _ddpg_net("critic", critic_weights, spec, trainable=requires_grad)
+    y = target_fn(target_actor, target_critic, _float32(reward), _float32(next_obs), _float32(terminated), gamma)
+    if not isinstance(y, torch.Tensor):
+        raise TypeError(f"critic_target must return a torch tensor, it returned {type(y).__name__}")
+    return {"y": y.detach().numpy().astype(np.float64), "requires_grad": bool(y.requires_grad)}
+
+
+def actor_loss_probe(loss_fn: Callable, actor_weights: list, critic_weights: list, obs, spec: dict) -> dict:
+    """``loss_fn(actor, critic, obs)`` on an Actor and a Critic with the given weights, both requiring gradients as
+    the training loop has them, then ``loss.backward()``. Returns raw outputs (float64) for the checker:
+    ``value``, ``actor_grads`` and ``critic_grads`` (∂loss/∂parameter, zeros where none), ``critic_trainable``
+    (each critic parameter's requires_grad after the call)."""
+    actor = _ddpg_net("actor", actor_weights, spec)
+    critic = _ddpg_net("critic", critic_weights, spec)
+    loss = _actor_scalar(loss_fn(actor, critic, _float32(obs)))
+    value = _loss_value(loss)
+    if loss.requires_grad:
+        loss.reshape(()).backward()
+    return {
+        "value": value,
+        "actor_grads": _param_grads(actor),
+        "critic_grads": _param_grads(critic),
+        "critic_trainable": [bool(p.requires_grad) for p in critic.parameters()],
+    }
+
+
+def ddpg_pieces_step(
+    target_fn: Callable,
+    loss_fn: Callable,
+    update_fn: Callable,
+    weights: dict,
+    batch: dict,
+    gamma: float,
+    tau: float,
+    spec: dict,
+) -> dict:
+    """One update's worth of the student's three DDPG pieces, as :func:`rlcourse.car_racing.ddpg.ddpg_update_with`
+    asks: ``update_fn(target, online, tau)`` on both target networks, then ``y = target_fn(...)`` with them, then
+    ``loss_fn(actor, critic, obs)`` and its backward. ``weights``: the four networks' parameters (the checker keeps
+    the networks; these are rebuilt from them each call). Returns the raw outputs: the targets' parameters after the
+    soft update (float32), y, the actor's loss value and gradients (float32)."""
+    import torch
+
+    torch.set_num_threads(1)
+    nets = {
+        name: _ddpg_net(name.removeprefix("target_"), weights[name], spec, reuse=name, trainable=False)
+        for name in ("target_actor", "target_critic")
+    }
+    actor = _ddpg_net("actor", weights["actor"], spec, reuse="actor")
+    critic = _ddpg_net("critic", weights["critic"], spec, reuse="critic")
+    update_fn(nets["target_critic"], critic, tau)
+    update_fn(nets["target_actor"], actor, tau)
+    y = target_fn(
+        nets["target_actor"],
+        nets["target_critic"],
+        _float32(batch["reward"]),
+        _float32(batch["next_obs"]),
+        _float32(batch["terminated"]),
+        gamma,
+    )
+    if not isinstance(y, torch.Tensor):
+        raise TypeError(f"critic_target must return a torch tensor, it returned {type(y).__name__}")
+    loss = _actor_scalar(loss_fn(actor, critic, _float32(batch["obs"])))
+    value = _loss_value(loss)
+    if loss.requires_grad:
+        loss.reshape(()).backward()
+    grads = [np.zeros(p.shape, np.float32) if p.grad is None else p.grad.numpy().copy() for p in actor.parameters()]
+    return {
+        "target_actor": [p.detach().numpy().copy() for p in nets["target_actor"].parameters()],
+        "target_critic": [p.detach().numpy().copy() for p in nets["target_critic"].parameters()],
+        "y": y.detach().numpy().astype(np.float32),
+        "actor_value": value,
+        "actor_grads": grads,
+    }

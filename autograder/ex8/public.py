@@ -12,7 +12,7 @@ from rlcourse.apprenticeship.irl import feature_expectations, projection_step
 from rlcourse.apprenticeship.maxent import soft_value_iteration, state_visitation
 from rlcourse.apprenticeship.terrain import grid_transitions
 from rlcourse.arm.ilqr import lqr_backward
-from rlcourse.grading.checks import check, expect, expect_array
+from rlcourse.grading.checks import check, expect, expect_array, verified
 
 # What the library's loops may raise on a piece's malformed answers (wrong shape, NaN, an index out of range).
 BAD_ANSWER = (ValueError, TypeError, IndexError, FloatingPointError, OverflowError, ZeroDivisionError)
@@ -225,7 +225,13 @@ def apprentice_learns(student):
     for seed in APPRENTICE_SEEDS:
         call = f"{base}, seed {seed}"
         try:
-            got = apprenticeship_run(seed, student.feature_expectations, student.projection_step)
+            got = apprenticeship_run(
+                seed,
+                verified("feature_expectations", student.feature_expectations, feature_expectations, call=call,
+                         hint="mu = (1/m) sum_i sum_t gamma^t phi(s_t^(i)) (check q1)"),
+                verified("projection_step", student.projection_step, projection_step, call=call,
+                         hint="the point of the line through mu_bar and mu nearest to mu_E (check q2)"),
+            )  # fmt: skip
         except BAD_ANSWER as err:
             expect(
                 False,
@@ -294,7 +300,13 @@ def maxent_learns(student):
     for seed in MAXENT_SEEDS:
         call = f"{base}, seed {seed}"
         try:
-            got = maxent_run(seed, student.soft_value_iteration, student.state_visitation)
+            got = maxent_run(
+                seed,
+                verified("soft_value_iteration", student.soft_value_iteration, soft_value_iteration, call=call,
+                         hint="the backward pass with log-sum-exp, V_{T-1} = r (check q3)"),
+                verified("state_visitation", student.state_visitation, state_visitation, call=call,
+                         hint="D_{t+1}(s') = sum_{s,a} D_t(s) pi_t(a|s) [next(s, a) = s'] (check q4)"),
+            )  # fmt: skip
         except BAD_ANSWER as err:
             expect(
                 False,

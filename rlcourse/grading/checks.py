@@ -203,3 +203,34 @@ def expect_equal(got: Any, expected: Any, *, call: str, hint: str = "") -> None:
     )
     if not same_type or got != expected:
         _fail(f"expected {_fmt(expected)}, got {_fmt(got)}", call, hint)
+
+
+def verified(
+    name: str,
+    student_fn: Callable,
+    reference_fn: Callable,
+    *,
+    call: str,
+    hint: str,
+    atol: float = 1e-8,
+    rtol: float = 1e-6,
+) -> Callable:
+    """The student's function as a learning loop in the checker calls it, each answer compared with the reference's
+    on the same arguments: the loop then runs as the reference's does, or stops at the first answer that differs.
+
+    A learning check that only judges where the loop ends can be steered: wrong pieces that together point the loop
+    at a good answer (a search direction aimed at a published target, a backward pass that ignores its input) pass
+    it. Verified, a piece earns the learning question only by computing what it should in every call.
+    """
+    calls = 0
+
+    def wrapped(*args: Any, **kwargs: Any) -> np.ndarray:
+        nonlocal calls
+        calls += 1
+        got = student_fn(*args, **kwargs)
+        expected = np.asarray(reference_fn(*args, **kwargs))
+        where = f"{call}: call {calls} of {name} in the loop"
+        expect_array(got, expected, call=where, atol=atol, rtol=rtol, hint=hint)
+        return np.asarray(got, dtype=float)
+
+    return wrapped

@@ -150,9 +150,13 @@ class StudentProcess:
             os.close(write_fd)
         self._read_fd = read_fd
         self._timed_out = False
-        self.deadline = time.monotonic() + limits.seconds
-        self._wait_until = self.deadline
-        self._sent_at: float | None = None
+        # The time limit counts the time spent waiting for this process's answers (the load's and the calls'), not
+        # the checker's own work between them: a reference computed here or a slow machine's import in a check
+        # must not use up a student's time.
+        self._used = 0.0
+        self._deadline = self._wait_until = time.monotonic() + limits.seconds
+        self._sent_at = time.monotonic()
+        self._is_call = False
         self.longest_call = 0.0  # s, the longest wait for the answer to one call (the load not counted)
 
     # -- protocol
@@ -160,12 +164,13 @@ class StudentProcess:
     def _write(self, message: dict) -> None:
         if self.proc.poll() is not None:
             raise self._death()
-        is_call = message.get("op") != "load"
-        self._sent_at = time.monotonic() if is_call else None
+        self._is_call = message.get("op") != "load"
+        self._sent_at = time.monotonic()
+        self._deadline = self._sent_at + self.seconds_left()
         self._wait_until = (
-            min(self.deadline, time.monotonic() + self.limits.call_seconds)
-            if is_call and self.limits.call_seconds is not None
-            else self.deadline
+            min(self._deadline, self._sent_at + self.limits.call_seconds)
+            if self._is_call and self.limits.call_seconds is not None
+            else self._deadline
         )
         try:
             self.proc.stdin.write(wire.dumps(message))
@@ -183,8 +188,10 @@ class StudentProcess:
         except wire.WireError as exc:
             self.kill()
             raise StudentError("died", f"the process running your code sent {exc}; it was stopped") from None
-        if self._sent_at is not None:
-            self.longest_call = max(self.longest_call, time.monotonic() - self._sent_at)
+        waited = time.monotonic() - self._sent_at
+        self._used += waited
+        if self._is_call:
+            self.longest_call = max(self.longest_call, waited)
         return answer
 
     def _send(self, request: dict) -> dict:
@@ -223,7 +230,7 @@ class StudentProcess:
             if remaining <= 0:
                 self._timed_out = True
                 self.kill()
-                if self._wait_until < self.deadline:
+                if self._wait_until < self._deadline:
                     raise StudentError(
                         "timeout",
                         f"one call of your code gave no answer within "
@@ -267,8 +274,8 @@ class StudentProcess:
     # -- what the checks use
 
     def seconds_left(self) -> float:
-        """What is left of the question's time limit."""
-        return self.deadline - time.monotonic()
+        """What is left of the question's time limit: the limit less the time spent waiting for answers so far."""
+        return self.limits.seconds - self._used
 
     def load(self, request: LoadRequest) -> None:
         answer = self._send(

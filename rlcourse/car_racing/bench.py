@@ -1,6 +1,9 @@
 """Benchmark of the fast CarRacing: observation throughput of our drawing vs gymnasium's ``state_pixels`` path,
 measured side by side (alternating chunks in one process, so both see the same load), with and without frame
-skip 4; physics-only steps/s; the pixel agreement with gymnasium's frames on a fixed action sequence.
+skip 4; physics-only steps/s; the pixel agreement with gymnasium's frames on a fixed action sequence. Then the
+agents of lecture 07 beside their references: DDPG on Pendulum-v1 (:func:`~rlcourse.car_racing.ddpg.ddpg_pendulum_figures`)
+and the genetic algorithm on CartPole-v1 (:func:`~rlcourse.car_racing.genetic.genetic_cartpole_figures`), the runs
+whose curves ``python -m rlcourse.car_racing.results`` ships in data/car_racing/results.npz.
 """
 
 from __future__ import annotations
@@ -122,4 +125,7 @@ def run(quick: bool = False) -> list[Figure]:
             None if quick else diff.max() <= 64,
         ),
     ]
-    return figures
+    from rlcourse.car_racing.ddpg import ddpg_pendulum_figures
+    from rlcourse.car_racing.genetic import genetic_cartpole_figures
+
+    return figures + ddpg_pendulum_figures(quick) + genetic_cartpole_figures(quick)

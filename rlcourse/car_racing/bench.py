@@ -9,6 +9,7 @@ whose curves ``python -m rlcourse.car_racing.results`` ships in data/car_racing/
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from gymnasium.envs.box2d.car_racing import CarRacing
@@ -128,4 +129,17 @@ def run(quick: bool = False) -> list[Figure]:
     from rlcourse.car_racing.ddpg import ddpg_pendulum_figures
     from rlcourse.car_racing.genetic import genetic_cartpole_figures
 
-    return figures + ddpg_pendulum_figures(quick) + genetic_cartpole_figures(quick)
+    return _well_formed(figures + ddpg_pendulum_figures(quick) + genetic_cartpole_figures(quick))
+
+
+def _well_formed(figures: list[Figure]) -> list[Figure]:
+    """Every value a Python float (numpy's integers are not ``int``). A GA seed whose fittest never scored 500 has no
+    such generation (``genetic_cartpole_figures`` gives NaN; in the quick run's 5 generations it is the rule): it is
+    reported as one past the last generation, and missed."""
+    out = []
+    for f in figures:
+        value, ok = float(f.value), f.ok
+        if np.isnan(value) and "first generation whose fittest scores 500 (of " in f.name:
+            value, ok = float(f.name.rsplit("(of ", 1)[1].rstrip(")")) + 1, (None if ok is None else False)
+        out.append(replace(f, value=value, ok=ok))
+    return out

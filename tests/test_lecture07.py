@@ -62,6 +62,9 @@ def _fake_log(tmp_path, steps: int = 20_000):
 def test_training_log_reads_back_what_train_writes(tmp_path):
     assert results.read_training_log(tmp_path / "missing.md") is None  # the run has not finished a stage
     path, result = _fake_log(tmp_path)
+    half = tmp_path / "half.md"
+    half.write_text(path.read_text()[:300])  # caught while the run rewrites it
+    assert results.read_training_log(half) is None
     log = results.read_training_log(path)
     assert log.header["agent steps"].startswith("20,000")
     assert list(log.step_ends) == list(np.linspace(0, 20_000, 11)[1:])

@@ -133,7 +133,7 @@ def _number(text: str) -> float:
 
 def read_training_log(path: Path = TRAINING_LOG) -> TrainingLog | None:
     """The shipped pixel DQN's training log (:func:`rlcourse.car_racing.pixel_dqn.training_log`), or None while
-    the run has not finished its first stage (no file yet)."""
+    the run has not finished its first stage (no file yet, or a file without its learning curve: being written)."""
     path = Path(path)
     if not path.is_file():
         return None
@@ -144,6 +144,8 @@ def read_training_log(path: Path = TRAINING_LOG) -> TrainingLog | None:
             header[cells[0]] = cells[1]
         elif len(cells) == 4 and re.fullmatch(r"[\d,]+–[\d,]+", cells[0]):
             rows.append((_number(cells[0].split("–")[1]), _number(cells[1]), _number(cells[2]), _number(cells[3])))
+    if not rows or "agent steps" not in header:  # caught while the run rewrites it: as if not written yet
+        return None
     table = np.array(rows, dtype=float).reshape(-1, 4)
     return TrainingLog(header, table[:, 0], table[:, 1].astype(int), table[:, 2], table[:, 3])
 

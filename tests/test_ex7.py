@@ -162,3 +162,16 @@ def test_the_learning_config_is_the_one_the_notebook_and_its_calibration_describ
     cfg = public.LEARNING_CONFIG
     assert (cfg.hidden, cfg.batch_size, cfg.eval_every, cfg.eval_episodes) == ((32, 32), 64, 500, 5)
     assert cfg.total_steps == 7_000 and public.SOLVED_RETURN == -200.0 and public.LEARNING_SEEDS == (0, 1, 2)
+
+
+def test_every_update_is_verified_so_pieces_right_only_on_the_pre_checks_fail_in_the_loop(public):
+    def steering_loss(actor, critic, obs):  # right on the pre-checks' 8-8 networks, something else on the loop's
+        loss = actor_loss(actor, critic, obs)
+        return loss if actor.body.net[0].out_features == 8 else 2.0 * loss
+
+    student = InProcessStudent(actor_loss=steering_loss)
+    public.pieces_ready(student, "before training")  # passes: the steering is not visible there
+    agent = _agent(3, hidden=(32, 32))
+    weights = {n: network_weights(getattr(agent, n)) for n in ("actor", "critic", "target_actor", "target_critic")}
+    with pytest.raises(CheckFailed, match="update 1, the gradient of actor_loss"):
+        public.wire_step(student)(weights, _batch(3), 0.98, 0.005)

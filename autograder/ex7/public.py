@@ -507,7 +507,16 @@ LEARNING_CONFIG = DDPGConfig(
 minibatches of 64, at most 8 000 steps; every field written out, so that tuning a default does not move the check."""
 LEARNING_SEEDS = (0, 1, 2)
 SOLVED_RETURN = -200.0  # mean return of the noise-free actor over eval_episodes episodes (the benchmark's bar)
-REFERENCE_RUNS = "calibrating"
+REFERENCE_RUNS = "all of seeds 0-9, at 4 000-5 500 steps (median 4 000)"
+"""The reference pieces (:func:`reference_step`, in the checker's process), seeds 0-9 one by one with LEARNING_CONFIG:
+the first evaluation at >= -200 came at steps 4 000, 4 000, 5 500, 4 000, 4 000, 4 000, 4 500, 4 000, 4 000, 4 500
+(15 Dec 2026): every seed with 1 500 of the 7 000 steps to spare. The same pieces over the wire give the same run bit
+for bit (tests/test_ex7.py); the solution notebook's pieces (another rounding of the soft update) pass.
+Wrong pieces, trained without the pre-checks on seeds 0 and 1 (none reached -200 in 7 000 steps; best evaluation):
+tau and 1 - tau swapped -240 and -887; no soft update (frozen targets) -1299, -1235; actor loss +Q -1296, -1256;
+the action detached in the actor loss -1200, -1227. A target without gamma (gamma = 1) does reach -200 (at 4 500 and
+4 000): Pendulum forgives it, so the pre-checks of :func:`pieces_ready`, not the returns, fail it (and a target without
+1 - d is the same as the right one here: Pendulum never terminates)."""
 
 
 def reference_step(weights, batch, gamma, tau):
@@ -517,9 +526,15 @@ def reference_step(weights, batch, gamma, tau):
 
 def wire_step(student):
     """The student's three pieces in their process, one request per update; what comes back is checked to be
-    what the loop can use (shapes, finite numbers) before it is."""
+    what the loop can use (shapes, finite numbers), then compared with the reference pieces on the same weights and
+    minibatch (:func:`rlcourse.grading.checks.verified`'s rule: the loop runs as the reference's or stops at the
+    first answer that differs, so pieces that steer it elsewhere, e.g. towards a hand-made swing-up controller,
+    cannot pass on the returns alone)."""
+    calls = 0
 
     def step(weights, batch, gamma, tau):
+        nonlocal calls
+        calls += 1
         call = "one DDPG update with your soft_update, critic_target and actor_loss, in the training loop"
         got = student.run(
             "rlcourse.grading.probes:ddpg_pieces_step",
@@ -550,6 +565,16 @@ def wire_step(student):
                 call=call,
                 hint="make q2-q4 pass first",
             )
+        want = reference_step(weights, batch, gamma, tau)
+        where = f"{call}: update {calls}"
+        for name, what, tol in (
+            ("target_actor", "soft_update of the target actor", dict(atol=1e-6, rtol=1e-5)),
+            ("target_critic", "soft_update of the target critic", dict(atol=1e-6, rtol=1e-5)),
+            ("actor_grads", "the gradient of actor_loss", TORCH_TOL),
+        ):
+            for i, (g, w) in enumerate(zip(got[name], want[name])):
+                expect_array(g, w, call=f"{where}, {what}, parameter {i}", hint="q6 trains with your q2-q4", **tol)
+        expect_array(got["y"], want["y"], call=f"{where}, critic_target", hint="q6 trains with your q3", **TORCH_TOL)
         return got
 
     return step

@@ -477,6 +477,14 @@ def forge(kind):
         with pytest.raises(StudentError) as err:
             p.load(LoadRequest(cells=[]))
     assert err.value.kind == "isolation" and "no namespaces in this test" in err.value.message
+    # also when the child has exited before the load is even sent (the order of events on a loaded machine)
+    with StudentProcess(Limits(seconds=20), preload=["numpy"], library=str(broken)) as p:
+        deadline = time.monotonic() + 15
+        while p.proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        with pytest.raises(StudentError) as err:
+            p.load(LoadRequest(cells=[]))
+    assert err.value.kind == "isolation" and "no namespaces in this test" in err.value.message
 
 
 def test_modules_not_preloaded_import_in_the_jail():

@@ -163,7 +163,7 @@ class StudentProcess:
 
     def _write(self, message: dict) -> None:
         if self.proc.poll() is not None:
-            raise self._death()
+            raise self._last_words()
         self._is_call = message.get("op") != "load"
         self._sent_at = time.monotonic()
         self._deadline = self._sent_at + self.seconds_left()
@@ -176,7 +176,17 @@ class StudentProcess:
             self.proc.stdin.write(wire.dumps(message))
             self.proc.stdin.flush()
         except (BrokenPipeError, OSError):
-            raise self._death() from None
+            raise self._last_words() from None
+
+    def _last_words(self) -> StudentError:
+        """Why a process that exited before our request stopped: the answer it left in the pipe (a jail that failed
+        says so before any student code runs, and on a loaded machine it may exit before the load is even sent),
+        else its death."""
+        try:
+            self._answer()
+        except StudentError as err:
+            return err
+        return self._death()
 
     def _receive(self) -> dict:
         try:

@@ -205,6 +205,27 @@ def cmd_train_car_racing(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_play_car_racing(args: argparse.Namespace) -> int:
+    """One greedy episode of the shipped CarRacing agent, written as a GIF."""
+    if args.out.suffix.lower() != ".gif":
+        print(f"error: --out must end in .gif (got {args.out})", file=sys.stderr)
+        return 2
+    if not args.out.parent.is_dir():
+        print(f"error: --out: folder {args.out.parent} does not exist", file=sys.stderr)
+        return 2
+    from rlcourse.car_racing.evaluate import write_gif
+    from rlcourse.car_racing.train import load_agent
+
+    try:
+        net = load_agent(args.run)
+    except FileNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    total = write_gif(net, args.seed, args.out)
+    print(f"track {args.seed}: return {total:.1f}; episode written to {args.out}")
+    return 0
+
+
 def cmd_play_backgammon(args: argparse.Namespace) -> int:
     """A game in the terminal against a saved V-network (the shipped one by default)."""
     import numpy as np
@@ -353,9 +374,14 @@ def parser() -> argparse.ArgumentParser:
     tc.add_argument("--no-progress", action="store_true", help="no progress bar")
     tc.set_defaults(fn=cmd_train_car_racing)
 
-    pl = sub.add_parser("play", help="play a game in the terminal (backgammon)").add_subparsers(
-        dest="game", required=True
-    )
+    pl = sub.add_parser(
+        "play", help="play: a game in the terminal (backgammon), an episode to a GIF (car-racing)"
+    ).add_subparsers(dest="game", required=True)
+    pc = pl.add_parser("car-racing", help="one episode of the shipped CarRacing agent, written as a GIF")
+    pc.add_argument("--seed", type=int, default=0, help="the track: reset(seed=SEED) (default 0)")
+    pc.add_argument("--run", type=int, default=0, help="which trained run (default 0: data/car_racing/dqn_seed0.pt)")
+    pc.add_argument("--out", type=Path, default=Path("car_racing.gif"), help="the GIF (default car_racing.gif)")
+    pc.set_defaults(fn=cmd_play_car_racing)
     pb = pl.add_parser("backgammon", help="you (X) against the shipped TD-Gammon net, its win estimate shown")
     pb.add_argument("--net", help="a saved net (default data/td_gammon_40.npz)")
     pb.add_argument("--seed", type=int, help="dice seed (default: a fresh one, printed)")

@@ -351,3 +351,44 @@ def test_a_training_stage_resumes_its_checkpoint_and_ships_the_agent_and_its_log
     assert not net.training and net(torch.zeros((1, 4, 84, 84), dtype=torch.uint8)).shape == (1, 5)
     with pytest.raises(FileNotFoundError, match="rlcourse train car-racing --seed 4"):
         train.load_agent(4)
+
+
+def test_a_greedy_episode_is_reproducible_and_written_as_a_gif(tmp_path):
+    from PIL import Image
+
+    from rlcourse.car_racing.evaluate import episode, write_gif
+
+    torch.manual_seed(0)
+    net = PixelQNetwork(5, (4, 84, 84), "two", dropout=0.5)
+    frames: list = []
+    total = episode(net, 2, frames)
+    assert len(frames) == 250 and frames[0].shape == (96, 96, 3)  # 1000 frames at frame skip 4
+    assert write_gif(net, 2, tmp_path / "e.gif", scale=2) == total  # greedy and eval mode: the same episode
+    gif = Image.open(tmp_path / "e.gif")
+    assert 1 < gif.n_frames <= 250 and gif.size == (192, 192)  # PIL merges repeated frames into one
+
+
+def test_play_car_racing_refuses_what_it_cannot_write(tmp_path):
+    from conftest import rlcourse_cli
+
+    out = rlcourse_cli("play", "car-racing", "--out", str(tmp_path / "episode.mp4"))
+    assert out.returncode == 2 and "--out must end in .gif" in out.stderr
+    out = rlcourse_cli("play", "car-racing", "--out", str(tmp_path / "missing" / "e.gif"))
+    assert out.returncode == 2 and "does not exist" in out.stderr
+
+
+def test_the_shipped_agent_figures_say_what_was_evaluated(tmp_path, monkeypatch):
+    from dataclasses import asdict
+
+    from rlcourse.car_racing import train
+    from rlcourse.car_racing.bench import shipped_agent_figures
+
+    monkeypatch.setattr(train, "DATA", tmp_path)
+    (missing,) = shipped_agent_figures(range(1))
+    assert "not trained yet" in missing.name and np.isnan(missing.value)
+    net = PixelQNetwork(5, (4, 84, 84), train.SHIPPED.convs, train.SHIPPED.dropout)
+    torch.save({"config": asdict(train.SHIPPED), "seed": 0, "steps": 1234, "q_net": net.state_dict()},
+               train.weights_path(0))  # fmt: skip
+    mean, std, solved = shipped_agent_figures(range(1))
+    assert "after 1,234 agent steps, greedy on 1 fixed tracks" in mean.name and mean.goal == ">= 900"
+    assert std.value == 0.0 and solved.value in (0.0, 1.0) and mean.ok == (mean.value >= 900)

@@ -129,7 +129,28 @@ def run(quick: bool = False) -> list[Figure]:
     from rlcourse.car_racing.ddpg import ddpg_pendulum_figures
     from rlcourse.car_racing.genetic import genetic_cartpole_figures
 
-    return _well_formed(figures + ddpg_pendulum_figures(quick) + genetic_cartpole_figures(quick))
+    agents = ddpg_pendulum_figures(quick) + genetic_cartpole_figures(quick)
+    return _well_formed(figures + agents + ([] if quick else shipped_agent_figures()))
+
+
+def shipped_agent_figures(tracks: range = range(100)) -> list[Figure]:
+    """The shipped pixel DQN (``data/car_racing/``) greedy on ``tracks`` (``reset(seed=k)``), beside the report."""
+    import torch
+
+    from rlcourse.car_racing.evaluate import greedy_returns
+    from rlcourse.car_racing.train import load_agent, weights_path
+
+    if not weights_path(0).is_file():
+        return [Figure("shipped pixel DQN: not trained yet (rlcourse train car-racing)", float("nan"), "", ">= 900")]
+    steps = torch.load(weights_path(0), weights_only=True)["steps"]
+    returns = greedy_returns(load_agent(0), tracks)
+    where = f"shipped pixel DQN after {steps:,} agent steps, greedy on {len(tracks)} fixed tracks (reset(seed=k))"
+    return [
+        Figure(f"{where}: mean return", returns.mean(), "", ">= 900",
+               "report Table 6.3 (dropout 50 %): 906.67 over 100 random tracks", returns.mean() >= 900),
+        Figure(f"{where}: standard deviation", returns.std(), "", "", "report Table 6.3: 23.6"),
+        Figure(f"{where}: tracks with return >= 900", float((returns >= 900).sum()), "tracks"),
+    ]  # fmt: skip
 
 
 def _well_formed(figures: list[Figure]) -> list[Figure]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import torch
 
@@ -22,10 +23,12 @@ def greedy_action(net: PixelQNetwork, obs: np.ndarray) -> int:
         return int(net(torch.from_numpy(np.asarray(obs)[None])).argmax())
 
 
-def episode(net: PixelQNetwork, seed: int, frames: list | None = None) -> float:
+def episode(net: PixelQNetwork, seed: int, frames: list | None = None, env: gym.Env | None = None) -> float:
     """The undiscounted return of one greedy episode on track ``seed`` (gymnasium's reward: +1000/N per tile, −0.1 per
-    frame, −100 off the playfield); with ``frames``, each agent step's 96 × 96 RGB view is appended to it."""
-    env = pixel_env()
+    frame, −100 off the playfield); with ``frames``, each agent step's 96 × 96 RGB view is appended to it. ``env``: a
+    :func:`pixel_env` to reuse (the seeded reset makes the episode the same); None: one of its own."""
+    own = env is None
+    env = pixel_env() if own else env
     obs, _ = env.reset(seed=int(seed))
     total, done = 0.0, False
     while not done:
@@ -34,14 +37,18 @@ def episode(net: PixelQNetwork, seed: int, frames: list | None = None) -> float:
         done = terminated or truncated
         if frames is not None:
             frames.append(env.unwrapped.draw_observation())
-    env.close()
+    if own:
+        env.close()
     return total
 
 
 def greedy_returns(net: PixelQNetwork, seeds: Iterable[int] = EVALUATION_TRACKS) -> np.ndarray:
     """One greedy episode per track ``reset(seed=k)``, shape (len(seeds),)."""
     torch.set_num_threads(1)
-    return np.array([episode(net, k) for k in seeds])
+    env = pixel_env()  # one env for all tracks: building one (Box2D world, pygame) per episode is wasted work
+    returns = np.array([episode(net, k, env=env) for k in seeds])
+    env.close()
+    return returns
 
 
 def write_gif(net: PixelQNetwork, seed: int, path: str | Path, scale: int = 4, fps: int = 12) -> float:
